@@ -1,0 +1,3 @@
+"""uvs: uncalibrated visual servoing of robot arms with RGB-D cameras."""
+
+__version__ = "0.1.0"

@@ -1,0 +1,41 @@
+"""The structured record of one servo step, handed to every observer."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Any, Protocol
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class StepRecord:
+    """Everything that happened in one servo step (arrays in active-joint / feature space)."""
+
+    step: int
+    time: float  # clock time at the end of the step (s)
+    phase: str  # "waypoint" (Broyden-updated sub-reaches) or "convergence" (frozen J)
+    mode: str  # "position" or "velocity"
+    waypoint_index: int
+    q: np.ndarray  # joint positions after the step
+    dq: np.ndarray  # commanded joint change
+    y: np.ndarray  # features measured after the step
+    target: np.ndarray  # the sub-goal of this step (waypoint or convergence point)
+    goal: np.ndarray  # the final goal y*
+    image_error: float  # max pixel distance to the goal after the step (px)
+    depth_error: float | None  # max depth distance to the goal (m), None without depth
+    jacobian: np.ndarray  # the estimate after this step's update
+    condition: float  # condition number the solver saw
+    updated: bool  # whether the Broyden update was applied
+
+    def to_json(self) -> dict[str, Any]:
+        """A JSON-ready dict (arrays as lists)."""
+        return {
+            k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(self).items()
+        }
+
+
+class Observer(Protocol):
+    """Watches the servo loop; never steers it."""
+
+    def on_step(self, record: StepRecord) -> None: ...

@@ -1,0 +1,59 @@
+"""Input validation shared by the whole library.
+
+Every bad value raises :class:`ParameterError`, which names the parameter and the allowed range,
+so the CLI can print one line and exit with status 2 before anything moves.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import Any
+
+import numpy as np
+
+
+class ParameterError(ValueError):
+    """A parameter has a value outside its allowed range."""
+
+    def __init__(self, name: str, value: Any, allowed: str):
+        self.name, self.value, self.allowed = name, value, allowed
+        super().__init__(f"{name}={_short(value)} is invalid: expected {allowed}")
+
+
+def _short(value: Any) -> str:
+    text = np.array2string(value, precision=4) if isinstance(value, np.ndarray) else repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def finite_vector(name: str, value: Any, size: int | None = None) -> np.ndarray:
+    """Return ``value`` as a 1-D float array, checking it is finite and (optionally) its size."""
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim != 1 or (size is not None and arr.size != size):
+        allowed = f"a vector of {size} numbers" if size is not None else "a 1-D vector"
+        raise ParameterError(name, value, f"{allowed}, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ParameterError(name, value, "finite numbers (no NaN or inf)")
+    return arr
+
+
+def positive(name: str, value: float) -> float:
+    """Check ``value > 0`` and finite."""
+    if not (np.isfinite(value) and value > 0):
+        raise ParameterError(name, value, "a finite number > 0")
+    return float(value)
+
+
+def in_range(name: str, value: float, low: float, high: float, *, low_open: bool = False) -> float:
+    """Check ``low <= value <= high`` (``low < value`` when ``low_open``)."""
+    ok = np.isfinite(value) and (value > low if low_open else value >= low) and value <= high
+    if not ok:
+        raise ParameterError(name, value, f"a number in {'(' if low_open else '['}{low}, {high}]")
+    return float(value)
+
+
+def choice(name: str, value: str, choices: Iterable[str]) -> str:
+    """Check ``value`` is one of ``choices``."""
+    options = list(choices)
+    if value not in options:
+        raise ParameterError(name, value, f"one of {', '.join(options)}")
+    return value
