@@ -57,3 +57,25 @@ def choice(name: str, value: str, choices: Iterable[str]) -> str:
     if value not in options:
         raise ParameterError(name, value, f"one of {', '.join(options)}")
     return value
+
+
+class ConfigError(ValueError):
+    """A configuration failed validation; ``problems`` lists every bad field."""
+
+    def __init__(self, problems: list[str]):
+        self.problems = problems
+        super().__init__("; ".join(problems))
+
+
+def validated(model: type, **values: Any) -> Any:
+    """Build a pydantic ``model`` from ``values``, reporting every bad field in one ConfigError."""
+    import pydantic
+
+    try:
+        return model(**values)
+    except pydantic.ValidationError as exc:
+        problems = []
+        for err in exc.errors():
+            name = ".".join(str(p) for p in err["loc"]) or model.__name__
+            problems.append(f"{name}={_short(err.get('input'))} is invalid: {err['msg']}")
+        raise ConfigError(problems) from None

@@ -1,0 +1,205 @@
+"""The UVS servo loop: waypoints, solve J dq = e, execute, Broyden update, convergence steps.
+
+Position mode sends one ``move_to(q + dq)`` per sub-reach; velocity mode commands ``dq / T`` for
+``T`` seconds (norm-clipped) and goes straight on to the next command (seed 2.3).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, PositiveFloat, PositiveInt
+
+from uvs.control.broyden import broyden_update
+from uvs.control.features import FeatureLayout
+from uvs.control.records import Observer, StepRecord
+from uvs.control.safety import clip_velocity, limit_step
+from uvs.control.solvers import solve
+from uvs.control.trajectory import convergence_target, waypoints
+from uvs.errors import ParameterError
+from uvs.protocols import Arm, FeatureSource
+
+log = logging.getLogger(__name__)
+
+
+class ServoConfig(BaseModel):
+    """Every choice of the servo loop, validated on construction (see ``uvs.errors.validated``)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    mode: Literal["position", "velocity"] = "velocity"
+    solver: Literal["pinv", "qr", "svd", "dls"] = "pinv"
+    trajectory: Literal["line", "bezier"] = "bezier"
+    waypoints: int = Field(15, ge=2, le=1000, description="number of waypoints incl. the start")
+    bezier_turn: float = Field(0.0, ge=0, le=10, description="how strongly the curve turns")
+    bezier_uniformity: float = Field(1.0, ge=0, le=1, description="1 even speed, 0 slow ends")
+    alpha: float = Field(0.5, gt=0, le=1, description="Broyden update scale")
+    epsilon: PositiveFloat = Field(0.01, description="Broyden denominator guard")
+    update_jacobian: bool = True
+    step_duration: float = Field(0.3, gt=0, le=10, description="T of a velocity sub-reach (s)")
+    max_joint_speed: float = Field(0.5, gt=0, le=10, description="velocity norm limit (rad/s)")
+    convergence_steps: bool = True
+    convergence_threshold: PositiveFloat = Field(15.0, description="start convergence below (px)")
+    success_threshold: PositiveFloat = Field(1.0, description="image error for success (px)")
+    depth_threshold: PositiveFloat = Field(0.005, description="depth error for success (m)")
+    max_steps: PositiveInt = 100
+    divergence_steps: PositiveInt = Field(6, description="stop after error grows this many steps")
+
+
+@dataclass(frozen=True)
+class ServoResult:
+    """How a servo run ended."""
+
+    success: bool
+    reason: str  # "reached", "step budget", "diverged"
+    steps: int
+    final_image_error: float
+    final_depth_error: float | None
+    jacobian: np.ndarray
+    waypoints: np.ndarray
+    start: np.ndarray
+
+
+JacobianModel = Callable[[np.ndarray], np.ndarray]
+
+
+class Servo:
+    """Drives an ``Arm`` until the features from ``source`` reach ``goal``.
+
+    With ``jacobian_model`` (a function of the joint positions) the loop is the model-based
+    servo: it uses that Jacobian at every step instead of the Broyden estimate.
+    """
+
+    def __init__(
+        self,
+        arm: Arm,
+        source: FeatureSource,
+        layout: FeatureLayout,
+        config: ServoConfig | None = None,
+        observers: Sequence[Observer] = (),
+        jacobian_model: JacobianModel | None = None,
+    ):
+        self.arm, self.source, self.layout = arm, source, layout
+        self.config = config or ServoConfig()
+        self.observers = list(observers)
+        self.jacobian_model = jacobian_model
+
+    def run(self, goal: np.ndarray, jacobian: np.ndarray | None) -> ServoResult:
+        """Servo to ``goal`` starting from the estimate ``jacobian`` (ignored with a model)."""
+        cfg, layout = self.config, self.layout
+        goal = layout.check_target(goal, "goal")
+        q, y = self.arm.joint_positions(), self.source.measure()
+        J = self._jacobian(q, jacobian, y.size)
+        path = waypoints(
+            cfg.trajectory,
+            y,
+            goal,
+            cfg.waypoints,
+            turn=cfg.bezier_turn,
+            uniformity=cfg.bezier_uniformity,
+            direction=self._up_direction() if cfg.bezier_turn > 0 else None,
+        )
+        index, phase = 1, "waypoint"
+        error, growing, reason, step = layout.image_error(goal - y), 0, "step budget", 0
+        try:
+            for step in range(1, cfg.max_steps + 1):
+                if self._reached(goal - y):
+                    step -= 1
+                    reason = "reached"
+                    break
+                at_goal = index >= len(path) - 1
+                if cfg.convergence_steps and at_goal and error < cfg.convergence_threshold:
+                    phase = "convergence"
+                target = path[index] if phase == "waypoint" else convergence_target(y, goal)
+                if self.jacobian_model is not None:
+                    J = self.jacobian_model(q)
+                solution = solve(J, target - y, cfg.solver)
+                dq = limit_step(q, solution.dq, self.arm.limits)
+                self._execute(q, dq)
+                q_new, y_new = self.arm.joint_positions(), self.source.measure()
+                updated = False
+                if self.jacobian_model is None and cfg.update_jacobian and phase == "waypoint":
+                    J, updated = broyden_update(J, q_new - q, y_new - y, cfg.alpha, cfg.epsilon)
+                q, y = q_new, y_new
+                new_error = layout.image_error(goal - y)
+                growing = growing + 1 if at_goal and new_error > error else 0
+                error = new_error
+                self._notify(
+                    StepRecord(
+                        step=step,
+                        time=self.arm.clock.now(),
+                        phase=phase,
+                        mode=cfg.mode,
+                        waypoint_index=index,
+                        q=q,
+                        dq=dq,
+                        y=y,
+                        target=target,
+                        goal=goal,
+                        image_error=error,
+                        depth_error=layout.depth_error(goal - y),
+                        jacobian=J.copy(),
+                        condition=solution.condition,
+                        updated=updated,
+                    )
+                )
+                index = min(index + 1, len(path) - 1)
+                if growing >= cfg.divergence_steps:
+                    reason = "diverged"
+                    break
+            else:
+                if self._reached(goal - y):
+                    reason = "reached"
+        finally:
+            self.arm.stop()
+        return ServoResult(
+            success=reason == "reached",
+            reason=reason,
+            steps=step,
+            final_image_error=layout.image_error(goal - y),
+            final_depth_error=layout.depth_error(goal - y),
+            jacobian=J,
+            waypoints=path,
+            start=path[0],
+        )
+
+    def _jacobian(self, q: np.ndarray, jacobian: np.ndarray | None, size: int) -> np.ndarray:
+        if self.jacobian_model is not None:
+            return self.jacobian_model(q)
+        if jacobian is None:
+            raise ValueError("a Jacobian estimate is needed without a jacobian_model")
+        J = np.asarray(jacobian, float)
+        if J.shape != (size, len(q)):
+            raise ParameterError("jacobian", J.shape, f"shape ({size}, {len(q)})")
+        return J
+
+    def _reached(self, e: np.ndarray) -> bool:
+        depth = self.layout.depth_error(e)
+        return self.layout.image_error(e) <= self.config.success_threshold and (
+            depth is None or depth <= self.config.depth_threshold
+        )
+
+    def _up_direction(self) -> np.ndarray:
+        """Image "up" (-v) for every tracked point: the Bezier leaves and arrives vertically."""
+        direction = np.zeros(self.layout.size)
+        for s in self.layout.slots:
+            direction[s.v] = -1.0
+        return direction
+
+    def _execute(self, q: np.ndarray, dq: np.ndarray) -> None:
+        cfg = self.config
+        if cfg.mode == "position":
+            self.arm.move_to(q + dq, blocking=True)
+            return
+        qdot = clip_velocity(dq / cfg.step_duration, cfg.max_joint_speed, self.arm.limits.velocity)
+        self.arm.command_velocity(qdot)
+        self.arm.clock.sleep(cfg.step_duration)
+
+    def _notify(self, record: StepRecord) -> None:
+        log.debug("step %d %s error %.2f px", record.step, record.phase, record.image_error)
+        for observer in self.observers:
+            observer.on_step(record)

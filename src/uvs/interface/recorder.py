@@ -1,0 +1,75 @@
+"""Record a servo run to disk: a JSON-lines step log, a summary and plots."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from types import TracebackType
+from typing import Any
+
+import numpy as np
+
+from uvs.control.features import FeatureLayout
+from uvs.control.records import StepRecord
+from uvs.interface.plots import plot_camera_view, plot_errors
+
+STEPS_FILE = "steps.jsonl"
+SUMMARY_FILE = "summary.json"
+ERROR_PLOT = "error.png"
+
+
+class RunRecorder:
+    """An :class:`~uvs.control.records.Observer` that logs every step to ``run_dir``."""
+
+    def __init__(self, run_dir: Path, layout: FeatureLayout) -> None:
+        self.run_dir = Path(run_dir)
+        self.layout = layout
+        self.records: list[StepRecord] = []
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        self._log = (self.run_dir / STEPS_FILE).open("w", encoding="utf-8")
+
+    def on_step(self, record: StepRecord) -> None:
+        """Append the step to the log (flushed at once) and keep it for the plots."""
+        self._log.write(json.dumps(record.to_json()) + "\n")
+        self._log.flush()
+        self.records.append(record)
+
+    def close(self) -> None:
+        """Close the step log (safe to call twice)."""
+        self._log.close()
+
+    def finish(
+        self, summary: dict[str, Any], waypoints: np.ndarray, start: np.ndarray, goal: np.ndarray
+    ) -> Path:
+        """Close the log, write the plots and ``summary.json``; return the run directory."""
+        self.close()
+        files = [STEPS_FILE]
+        if self.records:
+            plot_errors(self.records, self.run_dir / ERROR_PLOT)
+            files.append(ERROR_PLOT)
+        path = np.stack([r.y for r in self.records]) if self.records else None
+        for cam in range(len(self.layout.image_sizes)):
+            name = f"camera_{cam}.png"
+            plot_camera_view(self.layout, cam, start, goal, waypoints, path, self.run_dir / name)
+            files.append(name)
+        files.append(SUMMARY_FILE)
+        text = json.dumps({**summary, "files": files}, indent=2)
+        (self.run_dir / SUMMARY_FILE).write_text(text + "\n", encoding="utf-8")
+        return self.run_dir
+
+    def __enter__(self) -> RunRecorder:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+
+def read_steps(path: Path | str) -> list[dict[str, Any]]:
+    """Load a ``steps.jsonl`` log back as a list of step dicts."""
+    with Path(path).open(encoding="utf-8") as f:
+        return [json.loads(line) for line in f if line.strip()]

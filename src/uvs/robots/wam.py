@@ -1,0 +1,79 @@
+"""The Barrett WAM, 7-DOF and 4-DOF (numbers from shared/reference/wam.md).
+
+Velocity limits are *assumed* (Barrett's URDF values); inertia tensors are diagonal (the published
+products of inertia are small).
+"""
+
+from __future__ import annotations
+
+from math import pi
+
+from uvs.geometry import DHLink
+from uvs.robots.description import LinkInertia, PIDGains, RobotDescription
+
+_LINKS = (
+    DHLink(a=0.0, alpha=-pi / 2, d=0.0),
+    DHLink(a=0.0, alpha=pi / 2, d=0.0),
+    DHLink(a=0.045, alpha=-pi / 2, d=0.55),
+    DHLink(a=-0.045, alpha=pi / 2, d=0.0),
+    DHLink(a=0.0, alpha=-pi / 2, d=0.30),
+    DHLink(a=0.0, alpha=pi / 2, d=0.0),
+    DHLink(a=0.0, alpha=0.0, d=0.0609),
+)
+_LOWER = (-2.6, -2.0, -2.8, -0.9, -4.76, -1.6, -3.0)
+_UPPER = (2.6, 2.0, 2.8, 3.1, 1.24, 1.6, 3.0)
+_HOME = (0.0, -2.0, 0.0, 3.13, 0.0, 0.0, 0.0)
+
+_INERTIA = (
+    LinkInertia(10.7677, (-0.00443, 0.12189, -0.00066), (0.13488, 0.11328, 0.09046)),
+    LinkInertia(3.8749, (-0.00237, 0.03106, 0.01542), (0.02141, 0.01378, 0.01559)),
+    LinkInertia(1.8023, (-0.03826, 0.20751, 0.00003), (0.05911, 0.00325, 0.05927)),
+    LinkInertia(2.17266, (0.00553, 0.00007, 0.11928), (0.01067, 0.01059, 0.00282)),
+    LinkInertia(0.35656, (0.00005, 0.02886, 0.00148), (3.71e-4, 1.94e-4, 3.82e-4)),
+    LinkInertia(0.40916, (-0.00006, -0.01686, 0.02419), (5.49e-4, 2.38e-4, 4.51e-4)),
+    LinkInertia(0.07548, (0.00015, 0.00007, -0.00335), (3.91e-5, 3.88e-5, 7.61e-5)),
+)
+_OUTER_LINK_4DOF = LinkInertia(1.0651, (0.01095, -0.00003, 0.14054), (0.01849, 0.01892, 0.00198))
+
+_POSITION_GAINS = PIDGains(
+    kp=(900, 2500, 600, 500, 50, 50, 8),
+    ki=(2.5, 5, 2, 0.5, 0.5, 0.5, 0.1),
+    kd=(10, 20, 5, 2, 0.5, 0.5, 0.05),
+    torque_limits=(25, 20, 15, 15, 5, 5, 5),
+)
+_VELOCITY_GAINS = PIDGains(kp=(42, 42, 18, 18, 3, 3, 3), ki=(0,) * 7, kd=(0, 0, 0, 0, 0, 0, 0.1))
+
+
+def _first(gains: PIDGains, n: int) -> PIDGains:
+    return PIDGains(gains.kp[:n], gains.ki[:n], gains.kd[:n], gains.torque_limits[:n])
+
+
+def wam7() -> RobotDescription:
+    """The 7-DOF WAM; tool frame at the flange (zero configuration: tool at z = 0.9109 m)."""
+    return RobotDescription(
+        name="wam7",
+        links=_LINKS,
+        lower=_LOWER,
+        upper=_UPPER,
+        home=_HOME,
+        velocity_limits=(1.5,) * 7,
+        inertia=_INERTIA,
+        position_gains=_POSITION_GAINS,
+        velocity_gains=_VELOCITY_GAINS,
+    )
+
+
+def wam4() -> RobotDescription:
+    """The 4-DOF WAM: joints 1-4 and a tool frame 0.35 m out (manual)."""
+    return RobotDescription(
+        name="wam4",
+        links=_LINKS[:4],
+        lower=_LOWER[:4],
+        upper=_UPPER[:4],
+        home=_HOME[:4],
+        velocity_limits=(0.5,) * 4,
+        tool_offset=0.35,
+        inertia=_INERTIA[:3] + (_OUTER_LINK_4DOF,),
+        position_gains=_first(_POSITION_GAINS, 4),
+        velocity_gains=_first(_VELOCITY_GAINS, 4),
+    )

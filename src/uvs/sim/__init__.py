@@ -1,0 +1,1 @@
+"""Simulated worlds. ``geometric``: a kinematic arm and projected points, no images."""

@@ -1,0 +1,75 @@
+"""Servo scenes as data: which WAM joints move, where they start, where the cameras are.
+
+The 2- and 3-DOF scenes are the seed's experiments (joints 2, 4 and joints 1, 2, 4; the 3-DOF
+start has the first link about vertical and ~80 degrees between first and second link); 4 and 7
+DOF add joints for the benchmark. Targets are drawn in joint space inside ``target_ranges`` and
+projected, so every target is reachable.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from uvs.errors import choice
+from uvs.geometry import Intrinsics, PinholeCamera, StereoRig
+from uvs.robots import ActiveSubset, RobotDescription, wam7
+
+# A RealSense-like colour stream: 640 x 480, fx ~ fy ~ 610.
+REALSENSE_640 = Intrinsics(fx=610.0, fy=610.0, cx=319.5, cy=239.5, width=640, height=480)
+
+_ELBOW_80 = np.deg2rad(80.0)
+
+
+@dataclass(frozen=True)
+class ServoScene:
+    """A servo experiment on the WAM: active joints, start, target region, cameras."""
+
+    name: str
+    active: tuple[int, ...]  # 0-based joint indices
+    start: tuple[float, ...]  # full joint vector (locked joints stay here)
+    target_ranges: tuple[tuple[float, float], ...]  # per active joint, absolute (rad)
+    marker: tuple[float, float, float] = (0.06, 0.0, 0.15)  # a ball held in the hand
+    rig_center: tuple[float, float, float] = (1.6, -1.7, 1.0)
+    rig_target: tuple[float, float, float] = (0.3, 0.0, 0.55)
+    baseline: float = 0.9
+
+    def robot(self) -> RobotDescription:
+        return wam7()
+
+    def subset(self) -> ActiveSubset:
+        return ActiveSubset(self.robot(), self.active, locked=self.start, marker=self.marker)
+
+    def start_active(self) -> np.ndarray:
+        return np.asarray(self.start)[list(self.active)]
+
+    def cameras(self, n: int, intrinsics: Intrinsics = REALSENSE_640) -> list[PinholeCamera]:
+        """One camera at the rig centre, or two side by side (seed 4.1)."""
+        if n == 1:
+            return [PinholeCamera.look_at(self.rig_center, self.rig_target, intrinsics)]
+        choice("cameras", str(n), ("1", "2"))
+        return StereoRig.side_by_side(
+            self.rig_center, self.rig_target, self.baseline, intrinsics
+        ).cameras
+
+    def sample_joints(self, rng: np.random.Generator) -> np.ndarray:
+        lows, highs = np.array(self.target_ranges).T
+        return rng.uniform(lows, highs)
+
+
+_START = (0.0, 0.0, 0.0, _ELBOW_80, 0.0, 0.0, 0.0)
+_Q1, _Q2, _Q3, _Q4 = (-0.6, 0.6), (-0.3, 0.7), (-0.5, 0.5), (0.7, 2.0)
+_WRIST = ((-0.6, 0.6), (-0.6, 0.6), (-0.8, 0.8))
+
+SCENES = {
+    "2dof": ServoScene("2dof", (1, 3), _START, (_Q2, _Q4)),
+    "3dof": ServoScene("3dof", (0, 1, 3), _START, (_Q1, _Q2, _Q4)),
+    "4dof": ServoScene("4dof", (0, 1, 2, 3), _START, (_Q1, _Q2, _Q3, _Q4)),
+    "7dof": ServoScene("7dof", tuple(range(7)), _START, (_Q1, _Q2, _Q3, _Q4, *_WRIST)),
+}
+
+
+def scene(name: str) -> ServoScene:
+    """A scene by name (one of :data:`SCENES`)."""
+    return SCENES[choice("scene", name, SCENES)]
