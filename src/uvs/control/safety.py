@@ -7,16 +7,17 @@ import numpy as np
 from uvs.protocols import JointLimits
 
 
+def clip_norm(v: np.ndarray, max_norm: float) -> np.ndarray:
+    """Rescale ``v`` (direction kept) so its norm is at most ``max_norm``."""
+    norm = float(np.linalg.norm(v))
+    return v * (max_norm / norm) if norm > max_norm else v
+
+
 def clip_velocity(qdot: np.ndarray, max_norm: float, joint_limits: np.ndarray) -> np.ndarray:
     """Rescale ``qdot`` (direction kept) so its norm is <= ``max_norm`` and no joint is too fast."""
-    scale = 1.0
-    norm = float(np.linalg.norm(qdot))
-    if norm > max_norm:
-        scale = max_norm / norm
-    over = np.abs(qdot) * scale / joint_limits
-    if np.max(over, initial=0.0) > 1.0:
-        scale /= float(np.max(over))
-    return qdot * scale
+    qdot = clip_norm(qdot, max_norm)
+    over = float(np.max(np.abs(qdot) / joint_limits, initial=0.0))
+    return qdot / over if over > 1.0 else qdot
 
 
 def limit_step(

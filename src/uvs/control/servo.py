@@ -17,7 +17,7 @@ from pydantic import BaseModel, ConfigDict, Field, PositiveFloat, PositiveInt
 from uvs.control.broyden import broyden_update
 from uvs.control.features import FeatureLayout
 from uvs.control.records import Observer, StepRecord
-from uvs.control.safety import clip_velocity, limit_step
+from uvs.control.safety import clip_norm, clip_velocity, limit_step
 from uvs.control.solvers import solve
 from uvs.control.trajectory import convergence_target, waypoints
 from uvs.errors import ParameterError
@@ -35,13 +35,14 @@ class ServoConfig(BaseModel):
     solver: Literal["pinv", "qr", "svd", "dls"] = "pinv"
     trajectory: Literal["line", "bezier"] = "bezier"
     waypoints: int = Field(15, ge=2, le=1000, description="number of waypoints incl. the start")
-    bezier_turn: float = Field(0.0, ge=0, le=10, description="how strongly the curve turns")
-    bezier_uniformity: float = Field(1.0, ge=0, le=1, description="1 even speed, 0 slow ends")
+    bezier_turn: float = Field(0.3, ge=0, le=10, description="how strongly the curve turns")
+    bezier_uniformity: float = Field(0.5, ge=0, le=1, description="1 even speed, 0 slow ends")
     alpha: float = Field(0.5, gt=0, le=1, description="Broyden update scale")
     epsilon: PositiveFloat = Field(0.01, description="Broyden denominator guard")
     update_jacobian: bool = True
     step_duration: float = Field(0.3, gt=0, le=10, description="T of a velocity sub-reach (s)")
     max_joint_speed: float = Field(0.5, gt=0, le=10, description="velocity norm limit (rad/s)")
+    max_joint_step: float = Field(0.25, gt=0, le=3, description="norm limit of one dq (rad)")
     convergence_steps: bool = True
     convergence_threshold: PositiveFloat = Field(15.0, description="start convergence below (px)")
     success_threshold: PositiveFloat = Field(1.0, description="image error for success (px)")
@@ -118,7 +119,7 @@ class Servo:
                 if self.jacobian_model is not None:
                     J = self.jacobian_model(q)
                 solution = solve(J, target - y, cfg.solver)
-                dq = limit_step(q, solution.dq, self.arm.limits)
+                dq = limit_step(q, clip_norm(solution.dq, cfg.max_joint_step), self.arm.limits)
                 self._execute(q, dq)
                 q_new, y_new = self.arm.joint_positions(), self.source.measure()
                 updated = False

@@ -25,7 +25,7 @@ class _Trapezoid:
     """Straight joint-space line, trapezoidal speed profile along its arc length."""
 
     def __init__(self, start: np.ndarray, goal: np.ndarray, speed: float, accel: float):
-        self.start, self.delta = start, goal - start
+        self.start, self.goal, self.delta = start, goal.copy(), goal - start
         length = float(np.linalg.norm(self.delta))
         self.length = length
         if length < speed**2 / accel:  # never reaches full speed
@@ -41,7 +41,7 @@ class _Trapezoid:
     def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Position and velocity ``t`` seconds after the start."""
         if self.length == 0 or t >= self.duration:
-            return self.start + self.delta, np.zeros_like(self.delta)
+            return self.goal.copy(), np.zeros_like(self.delta)  # exactly the goal
         a, ta, tf = self.accel, self.t_acc, self.t_flat
         if t < ta:
             s, v = 0.5 * a * t**2, a * t
@@ -126,6 +126,7 @@ class SimArm:
             speed = min(speed, float(np.min(self.limits.velocity * ratio)))
         self._move, self._move_t = _Trapezoid(self._q, goal, speed, self.move_accel), 0.0
         self._qdot[:] = 0.0
+        self._command = np.zeros(self.subset.dof)  # the goal is held after the move
         while blocking and self._move is not None:
             self.clock.tick()
 

@@ -59,14 +59,16 @@ class ServoScene:
 
 
 _START = (0.0, 0.0, 0.0, _ELBOW_80, 0.0, 0.0, 0.0)
+# With the upper arm vertical, joints 1 and 3 turn about the same axis: tilt it for 4 and 7 DOF.
+_START_TILTED = (0.0, 0.4, 0.0, _ELBOW_80, 0.0, 0.0, 0.0)
 _Q1, _Q2, _Q3, _Q4 = (-0.6, 0.6), (-0.3, 0.7), (-0.5, 0.5), (0.7, 2.0)
 _WRIST = ((-0.6, 0.6), (-0.6, 0.6), (-0.8, 0.8))
 
 SCENES = {
     "2dof": ServoScene("2dof", (1, 3), _START, (_Q2, _Q4)),
     "3dof": ServoScene("3dof", (0, 1, 3), _START, (_Q1, _Q2, _Q4)),
-    "4dof": ServoScene("4dof", (0, 1, 2, 3), _START, (_Q1, _Q2, _Q3, _Q4)),
-    "7dof": ServoScene("7dof", tuple(range(7)), _START, (_Q1, _Q2, _Q3, _Q4, *_WRIST)),
+    "4dof": ServoScene("4dof", (0, 1, 2, 3), _START_TILTED, (_Q1, _Q2, _Q3, _Q4)),
+    "7dof": ServoScene("7dof", tuple(range(7)), _START_TILTED, (_Q1, _Q2, _Q3, _Q4, *_WRIST)),
 }
 
 

@@ -1,0 +1,80 @@
+"""``uvs demo``: the main job: reach a target with the 3-DOF WAM and two cameras, in simulation."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from uvs.control.jacobian import explore_jacobian
+from uvs.control.records import StepRecord
+from uvs.control.servo import Servo, ServoConfig
+from uvs.experiments.episode import EpisodeSpec, goal_for
+from uvs.interface.recorder import RunRecorder
+
+
+class ProgressLine:
+    """Prints one line per sub-reach (an observer)."""
+
+    def on_step(self, record: StepRecord) -> None:
+        print(
+            f"step {record.step:3d}  {record.phase:<11} waypoint {record.waypoint_index:2d}  "
+            f"error {record.image_error:7.2f} px  |dq| {np.linalg.norm(record.dq):.3f} rad  "
+            f"cond {record.condition:8.1f}"
+        )
+
+
+def run_demo(
+    seed: int,
+    out: Path,
+    config: ServoConfig,
+    *,
+    cameras: int = 2,
+    depth: bool = False,
+    target: list[float] | None = None,
+) -> dict:
+    """Run the demo and write its run folder; returns the summary."""
+    spec = EpisodeSpec(scene="3dof", cameras=cameras, depth=depth, servo=config)
+    world = spec.world(seed)
+    goal = world.layout.check_target(target, "target") if target else goal_for(world, seed)
+    run_dir = out / f"demo-seed{seed}-{time.strftime('%Y%m%d-%H%M%S')}"
+    print(
+        f"uvs demo: 3-DOF WAM (J1, J2, J4), {cameras} camera(s), seed {seed}, goal "
+        f"{np.round(goal, 1).tolist()}"
+    )
+    with RunRecorder(run_dir, world.layout) as recorder:
+        J0 = explore_jacobian(world.arm, world.sensor, spec.delta)
+        print(
+            f"initial Jacobian from {2 * world.arm.subset.dof} exploratory motions "
+            f"(delta {spec.delta} rad):\n{np.array2string(J0, precision=1)}"
+        )
+        servo = Servo(world.arm, world.sensor, world.layout, config, [recorder, ProgressLine()])
+        result = servo.run(goal, J0)
+        summary = {
+            "success": bool(result.success and world.arm.violations == 0),
+            "reason": result.reason,
+            "steps": result.steps,
+            "final_error_px": result.final_image_error,
+            "final_depth_error_m": result.final_depth_error,
+            "limit_violations": world.arm.violations,
+            "sim_time_s": world.clock.now(),
+            "seed": seed,
+            "world": "geometric",
+            "scene": "3dof",
+            "cameras": cameras,
+            "depth": depth,
+            "goal": goal.tolist(),
+            "initial_jacobian": J0.tolist(),
+            "final_jacobian": result.jacobian.tolist(),
+            "config": config.model_dump(),
+        }
+        recorder.finish(summary, result.waypoints, result.start, goal)
+    status = "reached" if summary["success"] else f"FAILED ({result.reason})"
+    print(
+        f"{status} in {result.steps} steps, final error {result.final_image_error:.2f} px, "
+        f"{world.clock.now():.1f} s simulated"
+    )
+    print(f"run folder: {run_dir}")
+    return json.loads((run_dir / "summary.json").read_text())

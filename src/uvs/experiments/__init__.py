@@ -1,0 +1,1 @@
+"""Servo experiments on the geometric simulator: episodes, and the tables the README quotes."""

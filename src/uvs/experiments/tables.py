@@ -1,0 +1,136 @@
+"""The experiments behind the README's tables (``uvs experiment NAME``).
+
+Each experiment is a list of rows; a row runs the same seeded episodes (same goals) for one
+variant and summarises them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from tqdm import tqdm
+
+from uvs.control.servo import ServoConfig
+from uvs.experiments.episode import EpisodeResult, EpisodeSpec, run_episode
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One row of an experiment: a label and the episodes' spec."""
+
+    label: dict[str, Any]
+    spec: EpisodeSpec
+
+
+SUMMARY_KEYS = (
+    "episodes",
+    "success",
+    "median_steps",
+    "p90_steps",
+    "median_error_px",
+    "worst_joint_step",
+    "p90_joint_step",
+    "steps_ratio",
+)
+
+
+def summarise(results: list[EpisodeResult]) -> dict[str, Any]:
+    """Success rate and step / error statistics over episodes (steps of successful ones)."""
+    steps = [r.steps for r in results if r.success] or [np.nan]
+    errors = [r.final_image_error for r in results]
+    return {
+        "episodes": len(results),
+        "success": float(np.mean([r.success for r in results])),
+        "median_steps": float(np.median(steps)),
+        "p90_steps": float(np.percentile(steps, 90)),
+        "median_error_px": float(np.median(errors)),
+        "worst_joint_step": float(max(r.max_joint_step for r in results)),
+        "p90_joint_step": float(np.percentile([r.max_joint_step for r in results], 90)),
+    }
+
+
+def _cameras() -> Iterator[Variant]:
+    for cameras, depth, name in (
+        (1, False, "1 camera (u,v)"),
+        (1, True, "1 RGB-D camera (u,v,z)"),
+        (2, False, "2 cameras (u,v)x2"),
+    ):
+        yield Variant({"sensing": name}, EpisodeSpec(cameras=cameras, depth=depth))
+
+
+def _alpha() -> Iterator[Variant]:
+    for alpha in (0.1, 0.25, 0.5, 0.75, 1.0):
+        yield Variant({"broyden": f"alpha={alpha}"}, EpisodeSpec(servo=ServoConfig(alpha=alpha)))
+    yield Variant({"broyden": "frozen"}, EpisodeSpec(servo=ServoConfig(update_jacobian=False)))
+
+
+def _model() -> Iterator[Variant]:
+    for scene in ("2dof", "3dof", "4dof", "7dof"):
+        for model_based in (False, True):
+            yield Variant(
+                {"scene": scene, "servo": "model-based" if model_based else "UVS"},
+                EpisodeSpec(scene=scene, model_based=model_based),
+            )
+
+
+EXPERIMENTS: dict[str, tuple[str, Callable[[], Iterator[Variant]], tuple[str, ...]]] = {
+    "cameras": (
+        "one camera vs two for the 3-DOF arm",
+        _cameras,
+        ("success", "median_steps", "p90_steps", "median_error_px"),
+    ),
+    "alpha": (
+        "Broyden damping alpha and a frozen Jacobian, 3-DOF, 2 cameras",
+        _alpha,
+        ("success", "median_steps", "p90_joint_step", "worst_joint_step"),
+    ),
+    "model": (
+        "UVS vs a model-based servo with the true Jacobian, 2 cameras",
+        _model,
+        ("success", "median_steps", "p90_steps", "median_error_px", "steps_ratio"),
+    ),
+}
+
+
+def run_experiment(
+    name: str, episodes: int, seed: int, *, mode: str | None = None, progress: bool = True
+) -> list[dict[str, Any]]:
+    """Rows of experiment ``name``: episodes ``seed .. seed + episodes - 1`` for every variant."""
+    _, variants, _ = EXPERIMENTS[name]
+    rows: list[dict[str, Any]] = []
+    for variant in variants():
+        spec = variant.spec
+        if mode is not None:
+            spec = dataclasses.replace(spec, servo=spec.servo.model_copy(update={"mode": mode}))
+        seeds = range(seed, seed + episodes)
+        label = " ".join(str(v) for v in variant.label.values())
+        bar = tqdm(seeds, desc=label, disable=not progress, leave=False, unit="ep")
+        results = [run_episode(spec, s)[0] for s in bar]
+        rows.append({**variant.label, **summarise(results)})
+    if name == "model":  # UVS rows are followed by their model-based row
+        for uvs, model in zip(rows[::2], rows[1::2], strict=True):
+            uvs["steps_ratio"] = uvs["median_steps"] / model["median_steps"]
+            model["steps_ratio"] = 1.0
+    return rows
+
+
+def format_table(name: str, rows: list[dict[str, Any]]) -> str:
+    """A plain-text table of ``rows`` with the experiment's headline columns."""
+    title, _, columns = EXPERIMENTS[name]
+    labels = [k for k in rows[0] if k not in SUMMARY_KEYS]
+    header = labels + list(columns)
+    cells = [[_cell(row.get(k)) for k in header] for row in rows]
+    widths = [max(len(h), *(len(c[i]) for c in cells)) for i, h in enumerate(header)]
+    lines = [title, "  ".join(h.ljust(w) for h, w in zip(header, widths, strict=True))]
+    lines += ["  ".join(c.ljust(w) for c, w in zip(cell, widths, strict=True)) for cell in cells]
+    return "\n".join(lines)
+
+
+def _cell(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.3g}" if abs(value) < 1000 else f"{value:.0f}"
+    return "" if value is None else str(value)
