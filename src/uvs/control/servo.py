@@ -32,7 +32,12 @@ class ServoConfig(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
     mode: Literal["position", "velocity"] = "velocity"
-    solver: Literal["pinv", "qr", "svd", "dls"] = "pinv"
+    solver: Literal["pinv", "qr", "svd", "dls"] = "svd"
+    rcond: float = Field(0.01, gt=0, lt=1, description="singular-value cut-off (pinv, qr, svd)")
+    damping: PositiveFloat = Field(20.0, description="dls damping (px per rad)")
+    depth_weight: PositiveFloat = Field(
+        500.0, description="px per metre: weight of depth rows against pixel rows in the solve"
+    )
     trajectory: Literal["line", "bezier"] = "bezier"
     waypoints: int = Field(15, ge=2, le=1000, description="number of waypoints incl. the start")
     bezier_turn: float = Field(0.3, ge=0, le=10, description="how strongly the curve turns")
@@ -104,6 +109,7 @@ class Servo:
             uniformity=cfg.bezier_uniformity,
             direction=self._up_direction() if cfg.bezier_turn > 0 else None,
         )
+        weights = self._row_weights()
         index, phase = 1, "waypoint"
         error, growing, reason, step = layout.image_error(goal - y), 0, "step budget", 0
         try:
@@ -118,7 +124,13 @@ class Servo:
                 target = path[index] if phase == "waypoint" else convergence_target(y, goal)
                 if self.jacobian_model is not None:
                     J = self.jacobian_model(q)
-                solution = solve(J, target - y, cfg.solver)
+                solution = solve(
+                    weights[:, None] * J,
+                    weights * (target - y),
+                    cfg.solver,
+                    rcond=cfg.rcond,
+                    damping=cfg.damping,
+                )
                 dq = limit_step(q, clip_norm(solution.dq, cfg.max_joint_step), self.arm.limits)
                 self._execute(q, dq)
                 q_new, y_new = self.arm.joint_positions(), self.source.measure()
@@ -183,6 +195,14 @@ class Servo:
         return self.layout.image_error(e) <= self.config.success_threshold and (
             depth is None or depth <= self.config.depth_threshold
         )
+
+    def _row_weights(self) -> np.ndarray:
+        """Pixel rows weigh 1, depth rows ``depth_weight``: the solve sees one unit (px)."""
+        weights = np.ones(self.layout.size)
+        for s in self.layout.slots:
+            if s.z is not None:
+                weights[s.z] = self.config.depth_weight
+        return weights
 
     def _up_direction(self) -> np.ndarray:
         """Image "up" (-v) for every tracked point: the Bezier leaves and arrives vertically."""

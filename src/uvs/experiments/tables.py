@@ -77,6 +77,23 @@ def _model() -> Iterator[Variant]:
             )
 
 
+def _solvers() -> Iterator[Variant]:
+    for scene in ("3dof", "7dof"):
+        for solver, extra in (
+            ("pinv", {"rcond": 1e-6}),
+            ("pinv", {}),
+            ("qr", {}),
+            ("svd", {}),
+            ("dls", {}),
+        ):
+            config = ServoConfig(solver=solver, **extra)
+            cut = f"damping={config.damping}" if solver == "dls" else f"rcond={config.rcond:g}"
+            yield Variant(
+                {"scene": scene, "solver": f"{solver} ({cut})"},
+                EpisodeSpec(scene=scene, servo=config),
+            )
+
+
 EXPERIMENTS: dict[str, tuple[str, Callable[[], Iterator[Variant]], tuple[str, ...]]] = {
     "cameras": (
         "one camera vs two for the 3-DOF arm",
