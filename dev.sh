@@ -21,16 +21,33 @@ ensure_python() {
     }
 }
 
+ensure_system_packages() {
+    # Debian packages the project needs (offscreen rendering, ROS ...), one per line.
+    local missing=()
+    while read -r pkg; do
+        [ -z "$pkg" ] || [ "${pkg:0:1}" = "#" ] && continue
+        dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
+    done < scripts/debian-packages.txt
+    [ ${#missing[@]} -eq 0 ] && return
+    if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+        echo "dev.sh: installing Debian packages: ${missing[*]}" >&2
+        apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}" >/dev/null
+    else
+        echo "dev.sh: missing Debian packages (run: sudo apt-get install ${missing[*]})" >&2
+    fi
+}
+
 ensure_venv() {
+    command -v dpkg-query >/dev/null && ensure_system_packages
     if [ ! -x "$VENV/bin/python" ]; then
         ensure_python
         python3 -m venv "$VENV"
     fi
     # Reinstall only when the project's dependencies changed.
-    local stamp="$VENV/.installed-$(sha1sum pyproject.toml | cut -c1-12)"
+    local stamp="$VENV/.installed-$(cat pyproject.toml scripts/debian-packages.txt | sha1sum | cut -c1-12)"
     if [ ! -f "$stamp" ]; then
         "$VENV/bin/python" -m pip install -q --upgrade pip
-        "$VENV/bin/python" -m pip install -q -e ".[dev]"
+        "$VENV/bin/python" -m pip install -q -e ".[dev,sim]"
         rm -f "$VENV"/.installed-* && touch "$stamp"
     fi
 }

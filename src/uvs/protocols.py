@@ -11,6 +11,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from uvs.geometry.camera import Intrinsics
+
 
 @dataclass(frozen=True)
 class JointLimits:
@@ -59,3 +61,43 @@ class FeatureSource(Protocol):
     size: int
 
     def measure(self) -> np.ndarray: ...
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One camera frame: the same type for simulated, RealSense, webcam and ROS cameras."""
+
+    rgb: np.ndarray  # (H, W, 3) uint8, RGB order
+    depth: (
+        np.ndarray | None
+    )  # (H, W) float32 metres aligned to rgb, NaN where invalid; None: no depth
+    stamp: float  # seconds on the producing camera's clock
+    intrinsics: Intrinsics
+
+
+@runtime_checkable
+class Camera(Protocol):
+    """A source of frames."""
+
+    intrinsics: Intrinsics
+
+    def read(self) -> Frame: ...
+
+
+@dataclass(frozen=True)
+class TrackState:
+    """What a tracker reports each frame."""
+
+    corners: np.ndarray  # (4, 2) float pixels, or (1, 2) for a point tracker
+    center: np.ndarray  # (2,) centre of mass of the tracked region (the servo's point feature)
+    ok: bool  # False when the tracker has lost the target
+    score: float  # appearance similarity (higher is better; tracker-specific scale)
+
+
+@runtime_checkable
+class Tracker(Protocol):
+    """Tracks a point or a 4-corner region through frames."""
+
+    def initialize(self, frame: Frame, region: np.ndarray) -> None: ...
+
+    def update(self, frame: Frame) -> TrackState: ...

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import time
 from pathlib import Path
@@ -11,6 +12,7 @@ import numpy as np
 from uvs.control.jacobian import explore_jacobian
 from uvs.control.records import StepRecord
 from uvs.control.servo import Servo, ServoConfig
+from uvs.errors import validated
 from uvs.experiments.episode import EpisodeSpec, goal_for
 from uvs.interface.recorder import RunRecorder
 
@@ -78,3 +80,63 @@ def run_demo(
     )
     print(f"run folder: {run_dir}")
     return json.loads((run_dir / "summary.json").read_text())
+
+
+WORLDS = ("geometric",)  # mujoco and ros come with their issues
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    parser = sub.add_parser("demo", help="reach a target with the simulated 3-DOF WAM")
+    parser.add_argument("--seed", type=int, default=0, help="same seed, same run")
+    parser.add_argument("--out", type=Path, default=Path("runs"), help="where the run folder goes")
+    parser.add_argument("--world", choices=WORLDS, default="geometric")
+    parser.add_argument("--cameras", type=int, choices=(1, 2), default=2)
+    parser.add_argument("--depth", action="store_true", help="add depth features (u, v, z)")
+    parser.add_argument(
+        "--target",
+        type=float,
+        nargs="+",
+        metavar="Y",
+        help="goal features (u v [z] per camera); default: a random reachable one",
+    )
+    add_servo_arguments(parser)
+    parser.set_defaults(func=run)
+
+
+def add_servo_arguments(parser: argparse.ArgumentParser) -> None:
+    g = parser.add_argument_group("servo")
+    g.add_argument("--mode", default="velocity", help="position or velocity")
+    g.add_argument("--solver", default="svd", help="pinv, qr, svd or dls")
+    g.add_argument("--trajectory", default="bezier", help="line or bezier")
+    g.add_argument("--waypoints", type=int, default=15)
+    g.add_argument("--alpha", type=float, default=0.5, help="Broyden update scale, (0, 1]")
+    g.add_argument("--step-duration", type=float, default=0.3, help="T of a velocity step (s)")
+    g.add_argument("--max-joint-speed", type=float, default=0.5, help="velocity norm (rad/s)")
+    g.add_argument("--max-steps", type=int, default=100)
+
+
+def servo_config(args: argparse.Namespace) -> ServoConfig:
+    """The validated servo configuration from the command line (every bad field at once)."""
+    return validated(
+        ServoConfig,
+        mode=args.mode,
+        solver=args.solver,
+        trajectory=args.trajectory,
+        waypoints=args.waypoints,
+        alpha=args.alpha,
+        step_duration=args.step_duration,
+        max_joint_speed=args.max_joint_speed,
+        max_steps=args.max_steps,
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    summary = run_demo(
+        args.seed,
+        args.out,
+        servo_config(args),
+        cameras=args.cameras,
+        depth=args.depth,
+        target=args.target,
+    )
+    return 0 if summary["success"] else 1

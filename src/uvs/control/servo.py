@@ -139,7 +139,7 @@ class Servo:
                     J, updated = broyden_update(J, q_new - q, y_new - y, cfg.alpha, cfg.epsilon)
                 q, y = q_new, y_new
                 new_error = layout.image_error(goal - y)
-                growing = growing + 1 if at_goal and new_error > error else 0
+                growing = growing + 1 if new_error > error else 0
                 error = new_error
                 self._notify(
                     StepRecord(

@@ -1,0 +1,33 @@
+"""``uvs experiment NAME``: run a servo experiment and print its table (or JSON rows)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from uvs.errors import ParameterError
+from uvs.experiments.tables import EXPERIMENTS, format_table, run_experiment
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    parser = sub.add_parser("experiment", help="run a servo experiment and print its table")
+    parser.add_argument("name", choices=sorted(EXPERIMENTS))
+    parser.add_argument("--episodes", type=int, default=200)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--mode", choices=("position", "velocity"), default=None)
+    parser.add_argument("--json", action="store_true", help="one JSON object per row")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.episodes < 1:
+        raise ParameterError("episodes", args.episodes, "an integer >= 1")
+    rows = run_experiment(
+        args.name, args.episodes, args.seed, mode=args.mode, progress=not args.json
+    )
+    if args.json:
+        for row in rows:
+            print(json.dumps(row))
+    else:
+        print(format_table(args.name, rows))
+    return 0

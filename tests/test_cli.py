@@ -1,0 +1,115 @@
+"""The uvs command: demo run folder, reproducibility, experiments, and bad input (exit 2)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from uvs.cli.main import main
+
+
+def _run_dirs(out: Path) -> list[Path]:
+    return sorted(out.glob("demo-seed*")) if out.exists() else []
+
+
+def test_demo_writes_run_folder(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    assert main(["demo", "--seed", "1", "--out", str(tmp_path)]) == 0
+    (run,) = _run_dirs(tmp_path)
+    summary = json.loads((run / "summary.json").read_text())
+    assert summary["success"] is True and isinstance(summary["steps"], int)
+    assert summary["final_error_px"] <= 1.0
+    steps = [json.loads(line) for line in (run / "steps.jsonl").read_text().splitlines()]
+    assert len(steps) == summary["steps"]
+    assert steps[-1]["image_error"] == pytest.approx(summary["final_error_px"])
+    for name in ("error.png", "camera_0.png", "camera_1.png"):
+        assert (run / name).stat().st_size > 1000
+    printed = capsys.readouterr().out
+    assert printed.count("\nstep ") + printed.startswith("step ") == summary["steps"]
+
+
+def test_same_seed_same_run(tmp_path: Path) -> None:
+    logs = []
+    for out in (tmp_path / "a", tmp_path / "b"):
+        main(["demo", "--seed", "5", "--out", str(out)])
+        (run,) = _run_dirs(out)
+        logs.append((run / "steps.jsonl").read_text())
+    assert logs[0] == logs[1]
+    main(["demo", "--seed", "6", "--out", str(tmp_path / "c")])
+    (other,) = _run_dirs(tmp_path / "c")
+    assert (other / "steps.jsonl").read_text() != logs[0]
+
+
+def test_demo_given_target(tmp_path: Path) -> None:
+    target = [300.0, 250.0, 290.0, 250.0]
+    main(["demo", "--seed", "0", "--out", str(tmp_path), "--target", *map(str, target)])
+    (run,) = _run_dirs(tmp_path)
+    assert json.loads((run / "summary.json").read_text())["goal"] == target
+
+
+@pytest.mark.parametrize(
+    ("args", "name"),
+    [
+        (["--alpha", "0"], "alpha"),
+        (["--alpha", "1.5"], "alpha"),
+        (["--solver", "magic"], "solver"),
+        (["--trajectory", "spiral"], "trajectory"),
+        (["--step-duration", "0"], "step_duration"),
+        (["--max-joint-speed", "0"], "max_joint_speed"),
+        (["--waypoints", "1"], "waypoints"),
+        (["--target", "nan", "240", "320", "240"], "target"),
+        (["--target", "inf", "240", "320", "240"], "target"),
+        (["--target", "320", "240"], "target"),
+        (["--target", "320", "900", "320", "240"], "target"),
+        (["--target", "-5", "240", "320", "240"], "target"),
+    ],
+)
+def test_bad_input_exits_2_before_anything_moves(
+    tmp_path: Path, capsys: pytest.CaptureFixture, args: list[str], name: str
+) -> None:
+    assert main(["demo", "--out", str(tmp_path), *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and name in err[0]
+    assert _run_dirs(tmp_path) == []  # no run started
+
+
+def test_every_bad_field_reported_at_once(capsys: pytest.CaptureFixture, tmp_path: Path) -> None:
+    argv = ["demo", "--out", str(tmp_path), "--alpha", "0", "--solver", "x", "--max-steps", "0"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert all(name in err for name in ("alpha", "solver", "max_steps"))
+
+
+def test_experiment_json_rows(capsys: pytest.CaptureFixture) -> None:
+    assert main(["experiment", "cameras", "--episodes", "3", "--seed", "2", "--json"]) == 0
+    rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert [r["sensing"] for r in rows] == [
+        "1 camera (u,v)",
+        "1 RGB-D camera (u,v,z)",
+        "2 cameras (u,v)x2",
+    ]
+    assert all(r["episodes"] == 3 and 0 <= r["success"] <= 1 for r in rows)
+
+
+def test_experiment_table_and_bad_episodes(capsys: pytest.CaptureFixture) -> None:
+    assert main(["experiment", "model", "--episodes", "2"]) == 0
+    table = capsys.readouterr().out
+    assert "model-based" in table and "steps_ratio" in table
+    assert main(["experiment", "alpha", "--episodes", "0"]) == 2
+
+
+@pytest.mark.slow
+def test_console_script_runs_demo(tmp_path: Path) -> None:
+    uvs = Path(sys.executable).with_name("uvs")
+    done = subprocess.run(
+        [str(uvs), "demo", "--seed", "2", "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr
+    assert "reached" in done.stdout and "run folder" in done.stdout
