@@ -44,6 +44,7 @@ def _records(layout: FeatureLayout, start: np.ndarray, goal: np.ndarray) -> list
                 waypoint_index=min(k, 4),
                 q=rng.normal(size=6),
                 dq=rng.normal(size=6),
+                dq_requested=rng.normal(size=6),
                 y=y,
                 target=goal,
                 goal=goal,

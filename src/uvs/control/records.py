@@ -18,7 +18,8 @@ class StepRecord:
     mode: str  # "position" or "velocity"
     waypoint_index: int
     q: np.ndarray  # joint positions after the step
-    dq: np.ndarray  # commanded joint change
+    dq: np.ndarray  # commanded joint change (after the safety limits)
+    dq_requested: np.ndarray  # what the solver asked for, before the safety limits
     y: np.ndarray  # features measured after the step
     target: np.ndarray  # the sub-goal of this step (waypoint or convergence point)
     goal: np.ndarray  # the final goal y*

@@ -150,6 +150,7 @@ class Servo:
                         waypoint_index=index,
                         q=q,
                         dq=dq,
+                        dq_requested=solution.dq,
                         y=y,
                         target=target,
                         goal=goal,

@@ -51,7 +51,7 @@ class EpisodeResult:
     steps: int
     final_image_error: float
     final_depth_error: float | None
-    max_joint_step: float  # largest commanded ||dq|| (rad)
+    max_joint_step: float  # largest ||dq|| the solver asked for, before safety limits (rad)
     violations: int
 
 
@@ -87,7 +87,7 @@ def run_episode(
     )
     J0 = None if spec.model_based else explore_jacobian(world.arm, world.sensor, spec.delta)
     result = servo.run(goal, J0)
-    steps = [float(np.linalg.norm(r.dq)) for r in log.records]
+    steps = [float(np.linalg.norm(r.dq_requested)) for r in log.records]
     episode = EpisodeResult(
         seed=seed,
         success=result.success and world.arm.violations == 0,
