@@ -1,0 +1,188 @@
+"""The libbarrett-like controller on the MuJoCo WAM: gravity compensation, moveTo, velocity."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from uvs.errors import ParameterError
+from uvs.robots import wam7
+from uvs.sim.mujoco.controller import WamController
+from uvs.sim.mujoco.model import JointDynamics, build_model
+
+mujoco = pytest.importorskip("mujoco")  # imported by uvs.sim.mujoco after it chose MUJOCO_GL
+
+ROBOT = wam7()
+START = np.array([0.0, 0.0, 0.0, np.deg2rad(80.0), 0.0, 0.0, 0.0])
+OTHERS = (
+    START,
+    np.array([0.5, 0.6, -0.4, 1.2, 0.3, -0.5, 0.2]),
+    np.array([-0.8, 0.3, 0.5, 2.0, -1.0, 0.7, -0.5]),
+)
+
+
+class Rig:
+    """Model, data and controller stepped together; records every tick."""
+
+    def __init__(self, q0: np.ndarray, dynamics: JointDynamics | None = None):
+        self.model = build_model(ROBOT, dynamics=dynamics, props=False)
+        self.data = mujoco.MjData(self.model)
+        self.data.qpos[:] = q0
+        mujoco.mj_forward(self.model, self.data)
+        self.ctl = WamController(self.model, self.data, ROBOT)
+        self.t, self.q, self.qd, self.tau = [], [], [], []
+
+    def run(self, seconds: float) -> None:
+        for _ in range(round(seconds / self.model.opt.timestep)):
+            self.ctl.update()
+            mujoco.mj_step(self.model, self.data)
+            self.t.append(self.data.time)
+            self.q.append(self.data.qpos.copy())
+            self.qd.append(self.data.qvel.copy())
+            self.tau.append(self.data.actuator_force.copy())
+
+    def tool(self) -> np.ndarray:
+        mujoco.mj_kinematics(self.model, self.data)
+        return self.data.site("tool").xpos.copy()
+
+
+@pytest.mark.parametrize("frictionless", [False, True], ids=["friction", "frictionless"])
+@pytest.mark.parametrize("q0", [np.array(ROBOT.home), *OTHERS], ids=["home", "a", "b", "c"])
+def test_gravity_compensation_alone_holds_the_arm(q0, frictionless):
+    dynamics = JointDynamics(frictionloss=(0.0,) * 7) if frictionless else None
+    rig = Rig(q0, dynamics)
+    rig.ctl.idle()
+    start = rig.tool()
+    rig.run(5.0)
+    assert np.linalg.norm(rig.tool() - start) < 1e-3
+
+
+def test_without_gravity_compensation_the_arm_falls():
+    rig = Rig(OTHERS[1], JointDynamics(frictionloss=(0.0,) * 7))
+    rig.ctl.idle()
+    rig.ctl.gravity = lambda q: np.zeros(7)
+    start = rig.tool()
+    rig.run(1.0)
+    assert np.linalg.norm(rig.tool() - start) > 0.05
+
+
+@pytest.mark.parametrize(
+    "delta",
+    [np.array([0.6, 0.5, 0, -0.4, 0, 0, 0]), np.array([0.3, -0.3, 0.3, 0.3, 0.3, 0.3, 0.3])],
+    ids=["shoulder-elbow", "all"],
+)
+def test_move_to_follows_a_trapezoid_and_settles(delta):
+    rig = Rig(START)
+    goal = START + delta
+    rig.ctl.move_to(goal)
+    length = float(np.linalg.norm(delta))
+    v, a = 0.5, 0.5
+    t_acc = v / a
+    duration = 2 * t_acc + (length - v * t_acc) / v
+    rig.run(duration + 0.5)
+    t, speed = np.array(rig.t), np.linalg.norm(rig.qd, axis=1)
+    assert abs(speed.max() - v) <= 0.05 * v
+    # acceleration: least-squares slope of the joint-norm speed in the ramps
+    up = (t > 0.2 * t_acc) & (t < 0.8 * t_acc)
+    down = (t > duration - 0.8 * t_acc) & (t < duration - 0.2 * t_acc)
+    assert abs(np.polyfit(t[up], speed[up], 1)[0] - a) <= 0.05 * a
+    assert abs(-np.polyfit(t[down], speed[down], 1)[0] - a) <= 0.05 * a
+    assert np.abs(rig.q[-1] - goal).max() <= 1e-3
+    assert not rig.ctl.moving
+
+
+def test_move_to_continues_from_the_current_set_point():
+    rig = Rig(START)
+    rig.ctl.move_to(START + 0.2)
+    rig.run(0.3)
+    rig.ctl.move_to(START - 0.1)
+    np.testing.assert_allclose(rig.ctl._trajectory.start, rig.ctl.setpoint)
+
+
+def _velocity_rig(v: np.ndarray, seconds: float, every: float = 0.1) -> Rig:
+    rig = Rig(START)
+    mask = v != 0
+    for _ in range(round(seconds / every)):
+        rig.ctl.track_velocity(v, mask)
+        rig.run(every)
+    return rig
+
+
+def test_velocity_commands_are_tracked():
+    v = np.array([0.3, -0.2, 0.0, 0.25, 0.0, 0.0, 0.0])
+    rig = _velocity_rig(v, 1.0)
+    steady = np.mean(rig.qd[-100:], axis=0)
+    for j in (0, 1, 3):
+        assert abs(steady[j] - v[j]) < 0.05 * abs(v[j])
+    assert np.abs(np.array(rig.q[-1]) - START)[[2, 4, 5, 6]].max() < 1e-3  # the rest hold
+
+
+@pytest.mark.parametrize("joint", [4, 5, 6])
+def test_wrist_velocity_loops_are_stable(joint):
+    v = np.zeros(7)
+    v[joint] = 0.3
+    rig = _velocity_rig(v, 1.0)
+    steady = np.array(rig.qd[-100:])[:, joint]
+    assert abs(steady.mean() - 0.3) < 0.05 * 0.3
+    assert steady.std() < 0.05
+
+
+def test_velocity_timeout_holds_position():
+    rig = _velocity_rig(np.array([0.3, 0, 0, 0.2, 0, 0, 0]), 0.5)
+    last_command = rig.t[-1] - 0.1
+    rig.run(0.15)  # 0.25 s since the last command
+    assert rig.ctl.mode == "velocity"
+    rig.run(0.1)  # past 0.3 s without a command
+    assert rig.ctl.mode == "position"
+    at_timeout = rig.q[-1].copy()
+    rig.run(0.5)
+    held = rig.q[-1].copy()
+    assert np.abs(held - at_timeout).max() < 0.01  # stopped where it was
+    rig.run(1.0)
+    assert np.abs(rig.q[-1] - held).max() < 1e-4  # and stays there
+    assert np.abs(rig.qd[-1]).max() < 1e-3
+    assert rig.t[-1] - last_command > 1.0
+
+
+def test_torque_limits_are_never_exceeded():
+    rig = Rig(START)
+    rig.ctl.hold(START + np.array([1.5, 1.5, 1.5, 1.5, 1.0, 1.0, 1.0]))  # a huge error
+    rig.run(0.5)
+    limits = np.array(ROBOT.position_gains.torque_limits)
+    tau = np.abs(rig.tau)
+    assert np.all(tau <= limits + 1e-9)
+    assert np.any(np.isclose(tau, limits))  # it did saturate
+
+
+def test_joint_limits_are_never_exceeded_under_velocity_commands():
+    rig = Rig(START)
+    v = np.array([1.5, 1.5, -1.5, 1.5, -1.5, 1.5, 1.5])
+    for _ in range(30):
+        rig.ctl.track_velocity(v, np.ones(7, bool))
+        rig.run(0.1)
+    q = np.array(rig.q)
+    assert np.all(q >= np.array(ROBOT.lower)) and np.all(q <= np.array(ROBOT.upper))
+    assert rig.ctl.limit_interventions > 0
+
+
+@pytest.mark.parametrize(
+    "command, value",
+    [
+        ("move_to", np.zeros(6)),
+        ("move_to", np.array([np.nan, 0, 0, 1, 0, 0, 0])),
+        ("move_to", np.array([0, 0, 0, 3.5, 0, 0, 0])),
+        ("hold", np.array([0, 2.5, 0, 1, 0, 0, 0])),
+        ("track_velocity", np.zeros(8)),
+        ("track_velocity", np.array([0, np.inf, 0, 0, 0, 0, 0])),
+    ],
+)
+def test_bad_commands_raise_and_nothing_moves(command, value):
+    rig = Rig(START)
+    before = rig.ctl.setpoint
+    with pytest.raises(ParameterError):
+        if command == "track_velocity":
+            rig.ctl.track_velocity(value, np.ones(7, bool))
+        else:
+            getattr(rig.ctl, command)(value)
+    assert rig.ctl.mode == "position" and not rig.ctl.moving
+    np.testing.assert_array_equal(rig.ctl.setpoint, before)
