@@ -1,0 +1,153 @@
+"""Trackers by name: ``make_tracker("lmes", am="ncc", ssm="homography", resolution=50, ...)``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from uvs.errors import ParameterError, choice, in_range
+from uvs.protocols import Tracker
+from uvs.tracking.am import make_am
+from uvs.tracking.composite import FITS, Cascade, Parallel, PatchGrid, Pyramid
+from uvs.tracking.model import Model
+from uvs.tracking.opencv import BoxTracker, ECCTracker, LKTracker
+from uvs.tracking.particle import ParticleFilter
+from uvs.tracking.registration import RegistrationTracker
+from uvs.tracking.search import (
+    ESM,
+    ForwardAdditive,
+    ForwardCompositional,
+    InverseCompositional,
+    SearchMethod,
+)
+from uvs.tracking.ssm import TRANSLATION, make_ssm
+
+SEARCH_METHODS = ("fa", "fc", "ic", "esm", "pf", "pffc", "lmes", "cascade", "parallel")
+ALIASES = {"falk": "fa", "fclk": "fc", "iclk": "ic"}
+OPENCV_TRACKERS = ("lk", "csrt", "kcf", "mosse", "mil", "ecc")
+TRACKERS = SEARCH_METHODS + tuple(ALIASES) + OPENCV_TRACKERS
+DEFAULT_TRACKER = {"name": "lmes", "am": "ncc", "ssm": "homography"}  # the seed's choice
+
+
+def _integer(name: str, value: int, low: int, high: int) -> int:
+    if int(value) != value:
+        raise ParameterError(name, value, f"an integer in [{low}, {high}]")
+    return int(in_range(name, value, low, high))
+
+
+@dataclass(frozen=True)
+class RegistrationParams:
+    """Parameters of registration trackers (MTF's names and defaults where MTF has them)."""
+
+    resolution: int = 50  # sampling grid resolution x resolution
+    max_iterations: int = 30
+    epsilon: float = 1e-4  # stop when the summed squared corner motion is below this (px^2)
+    levels: int = 1  # pyramid levels (1 = no pyramid)
+    level_scale: float = 0.5
+    blur_sigma: float = 1.0  # Gaussian pre-smoothing (px); 0 = none
+    min_score: float | None = None  # AM similarity below which ok = False (None: the AM's)
+    point_size: float = 40.0  # side of the square tracked around a point region (px)
+    particles: int = 200
+    pf_iterations: int = 3
+    pf_sigma: float = 6.0  # corner noise of the particle filter (px)
+    grid: int = 5  # LMES: grid x grid patch trackers
+    patch_resolution: int = 10
+    patch_iterations: int = 10
+    fit: str = "lmeds"  # LMES robust fit: lmeds or ransac
+    parts: tuple[str, ...] = ("esm", "ic")  # members of "cascade" / "parallel"
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        _integer("resolution", self.resolution, 4, 150)
+        _integer("max_iterations", self.max_iterations, 1, 1000)
+        in_range("epsilon", self.epsilon, 0.0, 1e3)
+        _integer("levels", self.levels, 1, 6)
+        in_range("level_scale", self.level_scale, 0.1, 0.9)
+        in_range("blur_sigma", self.blur_sigma, 0.0, 10.0)
+        if self.min_score is not None:
+            in_range("min_score", self.min_score, -1.0, 1.0)
+        in_range("point_size", self.point_size, 8.0, 1e4)
+        _integer("particles", self.particles, 2, 10000)
+        _integer("pf_iterations", self.pf_iterations, 1, 100)
+        in_range("pf_sigma", self.pf_sigma, 0.0, 1e3, low_open=True)
+        _integer("grid", self.grid, 2, 20)
+        _integer("patch_resolution", self.patch_resolution, 4, 50)
+        _integer("patch_iterations", self.patch_iterations, 1, 1000)
+        choice("fit", self.fit, FITS)
+        for part in self.parts:
+            choice("parts", part, [m for m in SEARCH_METHODS if m not in ("cascade", "parallel")])
+        if len(self.parts) < 1:
+            raise ParameterError("parts", self.parts, "at least one search method")
+
+
+def build_search(
+    name: str, model: Model, params: RegistrationParams, rng: np.random.Generator
+) -> SearchMethod:
+    """The search method ``name`` on ``model``, inside a pyramid when ``params.levels > 1``."""
+    name = ALIASES.get(name, name)
+    choice("tracker", name, SEARCH_METHODS + tuple(ALIASES))
+    if params.levels > 1:
+        levels = [_search(name, model, params, rng) for _ in range(params.levels)]
+        return Pyramid(levels, params.level_scale)
+    return _search(name, model, params, rng)
+
+
+def _search(
+    name: str, model: Model, p: RegistrationParams, rng: np.random.Generator
+) -> SearchMethod:
+    iterative = {
+        "fa": ForwardAdditive,
+        "fc": ForwardCompositional,
+        "ic": InverseCompositional,
+        "esm": ESM,
+    }
+    if name in iterative:
+        return iterative[name](model, p.max_iterations, p.epsilon)
+    if name == "pf":
+        return ParticleFilter(model, rng, p.particles, p.pf_iterations, p.pf_sigma)
+    if name == "pffc":
+        return Cascade([_search("pf", model, p, rng), _search("fc", model, p, rng)])
+    if name == "lmes":
+        patch_model = Model(TRANSLATION, model.am, p.patch_resolution)
+
+        def patch() -> SearchMethod:
+            return InverseCompositional(patch_model, p.patch_iterations, p.epsilon)
+
+        grid = PatchGrid(model, patch, p.grid, p.fit)
+        return Cascade([grid, _search("esm", model, p, rng)])
+    members = [_search(part, model, p, rng) for part in p.parts]
+    return Cascade(members) if name == "cascade" else Parallel(members)
+
+
+def make_tracker(
+    name: str = "lmes", *, am: str = "ncc", ssm: str = "homography", **options: object
+) -> Tracker:
+    """A tracker by name: a search method (fa, fc, ic, esm, pf, pffc, lmes, cascade, parallel)
+    on ``am`` x ``ssm`` with :class:`RegistrationParams` ``options``, or an OpenCV tracker
+    (lk, csrt, kcf, mosse, mil, ecc) with its constructor's options."""
+    choice("tracker", name, TRACKERS)
+    if name in OPENCV_TRACKERS:
+        return _opencv_tracker(name, options)
+    known = {f.name for f in fields(RegistrationParams)}
+    for key in options:
+        if key not in known:
+            raise ParameterError(
+                key, options[key], f"one of the options {', '.join(sorted(known))}"
+            )
+    params = RegistrationParams(**options)  # type: ignore[arg-type]
+    appearance = make_am(am)
+    model = Model(make_ssm(ssm), appearance, params.resolution)
+    search = build_search(name, model, params, np.random.default_rng(params.seed))
+    min_score = appearance.min_score if params.min_score is None else params.min_score
+    return RegistrationTracker(search, min_score, params.blur_sigma, params.point_size)
+
+
+def _opencv_tracker(name: str, options: dict[str, object]) -> Tracker:
+    cls = {"lk": LKTracker, "ecc": ECCTracker}.get(name)
+    try:
+        return cls(**options) if cls is not None else BoxTracker(name, **options)  # type: ignore[arg-type]
+    except TypeError as exc:
+        raise ParameterError(
+            "options", sorted(options), f"options {name} accepts ({exc})"
+        ) from None

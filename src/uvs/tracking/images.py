@@ -1,0 +1,119 @@
+"""Frames in, grey float images out; sub-pixel sampling with cv2.remap.
+
+Trackers accept a :class:`~uvs.protocols.Frame` or a plain array: (H, W) grey or (H, W, 3) RGB,
+uint8 (0..255) or float32/float64 (0..1). Registration trackers only convert the part of the frame
+around the region (a region of interest, ROI) to grey float32, so a 640x480 frame costs little.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import cv2
+import numpy as np
+
+from uvs.errors import ParameterError
+from uvs.protocols import Frame
+
+
+def frame_array(frame: Frame | np.ndarray) -> np.ndarray:
+    """The image of ``frame``, checked: (H, W) or (H, W, 3), uint8 or float, not empty."""
+    arr = frame.rgb if isinstance(frame, Frame) else frame
+    if not isinstance(arr, np.ndarray):
+        raise ParameterError("frame", type(arr).__name__, "a Frame or a numpy image array")
+    if arr.ndim not in (2, 3) or (arr.ndim == 3 and arr.shape[2] != 3) or arr.size == 0:
+        raise ParameterError("frame", arr.shape, "a non-empty (H, W) or (H, W, 3) image")
+    if arr.dtype not in (np.uint8, np.float32, np.float64):
+        raise ParameterError("frame", arr.dtype, "dtype uint8 (0..255) or float32/float64 (0..1)")
+    return arr
+
+
+def grey_float(arr: np.ndarray) -> np.ndarray:
+    """Grey float32 in 0..1 from a checked (H, W[, 3]) RGB or grey array."""
+    if arr.ndim == 3:
+        arr = cv2.cvtColor(
+            arr if arr.dtype != np.float64 else arr.astype(np.float32), cv2.COLOR_RGB2GRAY
+        )
+    if arr.dtype == np.uint8:
+        return arr.astype(np.float32) * np.float32(1.0 / 255.0)
+    return arr.astype(np.float32, copy=False)
+
+
+def grey_uint8(arr: np.ndarray) -> np.ndarray:
+    """Grey uint8 from a checked (H, W[, 3]) array."""
+    if arr.dtype != np.uint8:
+        arr = np.clip(arr * 255.0 + 0.5, 0, 255).astype(np.uint8)
+    return cv2.cvtColor(arr, cv2.COLOR_RGB2GRAY) if arr.ndim == 3 else arr
+
+
+def bgr_uint8(arr: np.ndarray) -> np.ndarray:
+    """BGR uint8 (what OpenCV's own trackers expect) from a checked array."""
+    if arr.dtype != np.uint8:
+        arr = np.clip(arr * 255.0 + 0.5, 0, 255).astype(np.uint8)
+    return cv2.cvtColor(arr, cv2.COLOR_GRAY2BGR if arr.ndim == 2 else cv2.COLOR_RGB2BGR)
+
+
+@dataclass(frozen=True)
+class Image:
+    """A grey float32 image patch that samples at full-resolution frame coordinates.
+
+    ``pixels[j, i]`` holds the frame point ``x = origin + ((i, j) + 0.5) / scale - 0.5``: the patch
+    is the frame's ROI starting at ``origin``, shrunk by ``scale`` (1 at full resolution).
+    """
+
+    pixels: np.ndarray
+    origin: np.ndarray
+    scale: float = 1.0
+
+    def _maps(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        rows = points.reshape(-1, points.shape[-2], 2)  # remap wants 2-D maps, < 32767 wide
+        local = (rows - self.origin + 0.5) * self.scale - 0.5
+        return local[..., 0].astype(np.float32), local[..., 1].astype(np.float32)
+
+    def sample(self, points: np.ndarray) -> np.ndarray:
+        """Bilinear values at frame points (..., N, 2) with N < 32767, shaped (..., N)."""
+        mx, my = self._maps(points)
+        out = cv2.remap(self.pixels, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        return out.reshape(points.shape[:-1]).astype(np.float64)
+
+    @cached_property
+    def _with_gradients(self) -> np.ndarray:
+        """(h, w, 3): intensity and its x, y central differences per frame pixel."""
+        scale = 0.5 * self.scale
+        gx = cv2.Sobel(self.pixels, cv2.CV_32F, 1, 0, ksize=1, scale=scale)
+        gy = cv2.Sobel(self.pixels, cv2.CV_32F, 0, 1, ksize=1, scale=scale)
+        return cv2.merge([self.pixels, gx, gy])
+
+    def sample_gradient(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Values, x-gradients and y-gradients (each (N,)) at frame points (N, 2), one remap."""
+        mx, my = self._maps(points)
+        out = cv2.remap(
+            self._with_gradients, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
+        )
+        out = out.reshape(-1, 3).astype(np.float64)
+        return out[:, 0], out[:, 1], out[:, 2]
+
+    def downscaled(self, factor: float) -> Image:
+        """The same patch shrunk by ``factor`` in (0, 1] (area interpolation)."""
+        if factor == 1.0:
+            return self
+        h, w = self.pixels.shape
+        size = (max(1, round(w * factor)), max(1, round(h * factor)))
+        pixels = cv2.resize(self.pixels, size, interpolation=cv2.INTER_AREA)
+        return Image(pixels, self.origin, self.scale * factor)
+
+
+def region_image(arr: np.ndarray, corners: np.ndarray, margin: float, blur_sigma: float) -> Image:
+    """Grey float ROI of ``arr`` around ``corners`` (4, 2), padded by ``margin`` x size + 8 px."""
+    h, w = arr.shape[:2]
+    low, high = corners.min(axis=0), corners.max(axis=0)
+    pad = margin * float(np.max(high - low)) + 8.0
+    if not np.all(np.isfinite([low, high])):
+        low, high, pad = np.zeros(2), np.array([w, h], float), 0.0
+    x0, y0 = np.clip(np.floor(low - pad), 0, [w - 1, h - 1]).astype(int)
+    x1, y1 = np.clip(np.ceil(high + pad) + 1, [x0 + 1, y0 + 1], [w, h]).astype(int)
+    pixels = grey_float(arr[y0:y1, x0:x1])
+    if blur_sigma > 0:
+        pixels = cv2.GaussianBlur(pixels, (0, 0), blur_sigma)
+    return Image(pixels, np.array([x0, y0], dtype=float))

@@ -1,0 +1,178 @@
+"""OpenCV's trackers behind the :class:`~uvs.protocols.Tracker` protocol.
+
+- :class:`LKTracker`: pyramidal Lucas-Kanade (``calcOpticalFlowPyrLK``) on a point, or on a grid of
+  points inside a 4-corner region whose motion a RANSAC homography fit turns into new corners;
+  points failing the forward-backward check are dropped.
+- :class:`BoxTracker`: CSRT, KCF, MIL and the legacy MOSSE, which track an axis-aligned box; the
+  region's corners follow the box's translation and scale.
+- :class:`ECCTracker`: ``findTransformECC`` with a homography, an external registration baseline.
+
+CSRT, KCF and MOSSE ship in opencv-contrib (``opencv-contrib-python-headless``); the plain
+``opencv-python`` wheels of OpenCV 5 have only MIL and the DNN trackers (which need model files).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import cv2
+import numpy as np
+
+from uvs.errors import ParameterError
+from uvs.protocols import Frame, TrackState
+from uvs.tracking.images import bgr_uint8, frame_array, grey_float, grey_uint8
+from uvs.tracking.regions import centroid, parse_region, quad_problem
+from uvs.tracking.ssm import homography, project, quad_homography
+
+
+def _box_factories() -> dict[str, Callable[[], object]]:
+    factories: dict[str, Callable[[], object]] = {}
+    for name, attr in (("csrt", "TrackerCSRT"), ("kcf", "TrackerKCF"), ("mil", "TrackerMIL")):
+        if hasattr(cv2, attr):
+            factories[name] = getattr(cv2, attr).create
+    legacy = getattr(cv2, "legacy", None)
+    if legacy is not None and hasattr(legacy, "TrackerMOSSE"):
+        factories["mosse"] = legacy.TrackerMOSSE.create
+    return factories
+
+
+BOX_TRACKERS = _box_factories()
+
+
+def _state(points: np.ndarray, ok: bool, score: float, width: int, height: int) -> TrackState:
+    if len(points) == 4:
+        ok = ok and quad_problem(points, width, height) is None
+    else:
+        ok = ok and bool(np.all(np.isfinite(points)))
+    return TrackState(points, centroid(points), bool(ok), float(score))
+
+
+class LKTracker:
+    """Pyramidal LK with a forward-backward check (``fb_threshold`` px)."""
+
+    def __init__(
+        self, grid: int = 10, fb_threshold: float = 1.0, window: int = 21, levels: int = 3
+    ):
+        self.grid, self.fb_threshold = grid, fb_threshold
+        self.params = dict(
+            winSize=(window, window),
+            maxLevel=levels,
+            criteria=(cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 30, 0.01),
+        )
+        axis = np.linspace(-0.4, 0.4, grid)
+        gx, gy = np.meshgrid(axis, axis)
+        self._unit_grid = np.stack([gx.ravel(), gy.ravel()], axis=1)
+
+    def initialize(self, frame: Frame | np.ndarray, region: np.ndarray) -> None:
+        arr = frame_array(frame)
+        self.points = parse_region(region, arr.shape[1], arr.shape[0])
+        self.previous = grey_uint8(arr)
+
+    reinitialize = initialize
+
+    def _track(
+        self, before: np.ndarray, after: np.ndarray, pts: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        p0 = pts.astype(np.float32).reshape(-1, 1, 2)
+        p1, st1, _ = cv2.calcOpticalFlowPyrLK(before, after, p0, None, **self.params)
+        back, st2, _ = cv2.calcOpticalFlowPyrLK(after, before, p1, None, **self.params)
+        fb = np.linalg.norm(back - p0, axis=2).ravel()
+        good = (st1.ravel() == 1) & (st2.ravel() == 1) & (fb < self.fb_threshold)
+        return p1.reshape(-1, 2).astype(float), good
+
+    def update(self, frame: Frame | np.ndarray) -> TrackState:
+        arr = frame_array(frame)
+        grey = grey_uint8(arr)
+        h, w = grey.shape
+        if len(self.points) == 1:
+            moved, good = self._track(self.previous, grey, self.points)
+            ok, score, new = bool(good[0]), float(good[0]), moved
+        else:
+            H = quad_homography(self.points)
+            src = project(H, self._unit_grid)
+            moved, good = self._track(self.previous, grey, src)
+            score = float(good.mean())
+            K = None
+            if good.sum() >= 4:
+                K, _ = cv2.findHomography(src[good], moved[good], cv2.RANSAC, 2.0)
+            ok = K is not None
+            new = project(K, self.points) if ok else self.points
+        state = _state(new, ok, score, w, h)
+        if state.ok:
+            self.points, self.previous = new, grey
+        return state
+
+
+class BoxTracker:
+    """An OpenCV box tracker (csrt, kcf, mil, mosse) on the region's bounding box."""
+
+    def __init__(self, name: str):
+        if name not in BOX_TRACKERS:
+            available = ", ".join(sorted(BOX_TRACKERS)) or "none"
+            raise ParameterError(
+                "tracker",
+                name,
+                f"an OpenCV tracker this cv2 build provides ({available}); "
+                "CSRT, KCF and MOSSE need opencv-contrib-python-headless",
+            )
+        self.name = name
+
+    def initialize(self, frame: Frame | np.ndarray, region: np.ndarray) -> None:
+        arr = frame_array(frame)
+        h, w = arr.shape[:2]
+        points = parse_region(region, w, h)
+        self.shape = points - points.mean(axis=0)
+        lo = np.floor(points.min(axis=0))
+        size = np.maximum(np.ceil(points.max(axis=0)) - lo, 8)
+        self.box_size = size
+        self.tracker = BOX_TRACKERS[self.name]()
+        self.tracker.init(bgr_uint8(arr), tuple(int(v) for v in (*lo, *size)))
+
+    reinitialize = initialize
+
+    def update(self, frame: Frame | np.ndarray) -> TrackState:
+        arr = frame_array(frame)
+        found, box = self.tracker.update(bgr_uint8(arr))
+        x, y, bw, bh = (float(v) for v in box)
+        scale = np.array([bw, bh]) / self.box_size
+        points = np.array([x + bw / 2, y + bh / 2]) + self.shape * scale
+        return _state(points, bool(found), float(found), arr.shape[1], arr.shape[0])
+
+
+class ECCTracker:
+    """``findTransformECC`` (homography) frame to frame against the first template."""
+
+    def __init__(self, max_iterations: int = 30, epsilon: float = 1e-4, min_score: float = 0.5):
+        self.criteria = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, max_iterations, epsilon)
+        self.min_score = min_score
+
+    def initialize(self, frame: Frame | np.ndarray, region: np.ndarray) -> None:
+        arr = frame_array(frame)
+        quad = parse_region(region, arr.shape[1], arr.shape[0])
+        if len(quad) != 4:
+            raise ParameterError("region", region, "4 corners (ECC registers a region)")
+        lo = np.floor(quad.min(axis=0)).astype(int)
+        hi = np.ceil(quad.max(axis=0)).astype(int) + 1
+        self.template = grey_float(arr[lo[1] : hi[1], lo[0] : hi[0]])
+        self.template_quad = quad - lo  # the region in template pixels
+        self.warp = np.array([[1, 0, lo[0]], [0, 1, lo[1]], [0, 0, 1]], dtype=np.float32)
+
+    def reinitialize(self, frame: Frame | np.ndarray, region: np.ndarray) -> None:
+        arr = frame_array(frame)
+        quad = parse_region(region, arr.shape[1], arr.shape[0])
+        self.warp = homography(self.template_quad, quad).astype(np.float32)
+
+    def update(self, frame: Frame | np.ndarray) -> TrackState:
+        arr = frame_array(frame)
+        grey = grey_float(arr)
+        try:
+            score, warp = cv2.findTransformECC(
+                self.template, grey, self.warp.copy(), cv2.MOTION_HOMOGRAPHY, self.criteria, None, 5
+            )
+        except cv2.error:
+            score, warp = -1.0, self.warp
+        quad = project(warp.astype(float), self.template_quad)
+        state = _state(quad, score >= self.min_score, score, arr.shape[1], arr.shape[0])
+        if state.ok:
+            self.warp = warp
+        return state
