@@ -81,7 +81,6 @@ def _solvers() -> Iterator[Variant]:
     for scene in ("3dof", "7dof"):
         for solver, extra in (
             ("pinv", {"rcond": 1e-6}),
-            ("pinv", {}),
             ("qr", {}),
             ("svd", {}),
             ("dls", {}),
@@ -104,6 +103,11 @@ EXPERIMENTS: dict[str, tuple[str, Callable[[], Iterator[Variant]], tuple[str, ..
         "Broyden damping alpha and a frozen Jacobian, 3-DOF, 2 cameras",
         _alpha,
         ("success", "median_steps", "p90_joint_step", "worst_joint_step"),
+    ),
+    "solvers": (
+        "solvers for J dq = e (UVS, 2 cameras)",
+        _solvers,
+        ("success", "median_steps", "p90_steps", "median_error_px", "worst_joint_step"),
     ),
     "model": (
         "UVS vs a model-based servo with the true Jacobian, 2 cameras",
