@@ -49,7 +49,7 @@ class RegistrationParams:
     min_score: float | None = None  # AM similarity below which ok = False (None: the AM's)
     point_size: float = 40.0  # side of the square tracked around a point region (px)
     particles: int = 200
-    pf_iterations: int = 3
+    pf_iterations: int = 5
     pf_sigma: float = 6.0  # corner noise of the particle filter (px)
     grid: int = 5  # LMES: grid x grid patch trackers
     patch_resolution: int = 10

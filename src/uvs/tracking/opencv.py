@@ -21,7 +21,7 @@ import numpy as np
 from uvs.errors import ParameterError
 from uvs.protocols import Frame, TrackState
 from uvs.tracking.images import bgr_uint8, frame_array, grey_float, grey_uint8
-from uvs.tracking.regions import centroid, parse_region, quad_problem
+from uvs.tracking.regions import centroid, parse_region, quad_problem, square_around
 from uvs.tracking.ssm import homography, project, quad_homography
 
 
@@ -106,7 +106,7 @@ class LKTracker:
 class BoxTracker:
     """An OpenCV box tracker (csrt, kcf, mil, mosse) on the region's bounding box."""
 
-    def __init__(self, name: str):
+    def __init__(self, name: str, point_size: float = 40.0):
         if name not in BOX_TRACKERS:
             available = ", ".join(sorted(BOX_TRACKERS)) or "none"
             raise ParameterError(
@@ -115,15 +115,16 @@ class BoxTracker:
                 f"an OpenCV tracker this cv2 build provides ({available}); "
                 "CSRT, KCF and MOSSE need opencv-contrib-python-headless",
             )
-        self.name = name
+        self.name, self.point_size = name, point_size
 
     def initialize(self, frame: Frame | np.ndarray, region: np.ndarray) -> None:
         arr = frame_array(frame)
         h, w = arr.shape[:2]
         points = parse_region(region, w, h)
-        self.shape = points - points.mean(axis=0)
-        lo = np.floor(points.min(axis=0))
-        size = np.maximum(np.ceil(points.max(axis=0)) - lo, 8)
+        self.shape = points - points.mean(axis=0)  # a point region keeps a zero offset
+        box = square_around(points, self.point_size, w, h) if len(points) == 1 else points
+        lo = np.floor(box.min(axis=0))
+        size = np.ceil(box.max(axis=0)) - lo
         self.box_size = size
         self.tracker = BOX_TRACKERS[self.name]()
         self.tracker.init(bgr_uint8(arr), tuple(int(v) for v in (*lo, *size)))

@@ -22,10 +22,10 @@ class ParticleFilter(TemplateSearch):
         model: Model,
         rng: np.random.Generator,
         particles: int = 200,
-        iterations: int = 3,
+        iterations: int = 5,
         sigma: float = 6.0,
-        anneal: float = 0.5,
-        temperature: float = 0.02,
+        anneal: float = 0.7,
+        temperature: float = 0.01,
     ):
         super().__init__(model)
         self.rng, self.particles, self.iterations = rng, particles, iterations

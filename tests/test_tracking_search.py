@@ -1,0 +1,98 @@
+"""Search methods on real pictures: recovery of known warps, illumination, failure detection."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from tracking_helpers import SQUARE, corner_error, moved, picture
+
+from uvs.tracking import make_tracker
+
+SHIFT = np.array([[2.0, -1.5], [3.0, 1.0], [1.0, 2.5], [-1.5, 1.0]])  # a small homography
+METHODS = [
+    ("fa", {}),
+    ("fc", {}),
+    ("ic", {}),
+    ("esm", {}),
+    ("pffc", {"particles": 100}),
+    ("lmes", {}),
+    ("esm", {"levels": 3}),
+    ("cascade", {"parts": ("ic", "esm")}),
+    ("parallel", {"parts": ("fc", "ic")}),
+]
+
+
+@pytest.mark.parametrize("picture_name", ["camera", "coffee"])
+@pytest.mark.parametrize(("name", "options"), METHODS, ids=lambda v: str(v))
+@pytest.mark.parametrize("ssm", ["affine", "homography"])
+def test_search_recovers_known_warp(name, options, ssm, picture_name):
+    image = picture(picture_name)
+    shift = SHIFT if ssm == "homography" else np.array([[2.0, -1.0], [3.0, 0.5]] * 2)
+    if ssm == "affine":  # an affine motion: the 4th corner follows the other three
+        shift[2] = shift[1] + shift[3] - shift[0]
+    frame, truth = moved(image, SQUARE, shift)
+    tracker = make_tracker(name, am="ncc", ssm=ssm, **options)
+    tracker.initialize(image, SQUARE)
+    state = tracker.update(frame)
+    assert state.ok
+    assert corner_error(state.corners, truth) < 0.1
+
+
+@pytest.mark.parametrize("ssm", ["affine", "homography"])
+def test_particle_filter_alone_finds_a_large_warp_coarsely(ssm):
+    """The PF is the wide-basin, coarse stage: it gets within 3 px of a ~9 px warp (PFFC then
+    refines to < 0.1 px, see above)."""
+    image = picture("camera")
+    shift = 4 * SHIFT if ssm == "homography" else np.array([[8.0, -6], [12, 4], [10, 8], [6, -2]])
+    frame, truth = moved(image, SQUARE, shift)
+    tracker = make_tracker("pf", am="ncc", ssm=ssm, pf_iterations=12)
+    tracker.initialize(image, SQUARE)
+    state = tracker.update(frame)
+    assert corner_error(SQUARE, truth) > 8
+    assert state.ok and corner_error(state.corners, truth) < 3.0
+
+
+@pytest.mark.parametrize("name", ["ic", "esm"])
+def test_zncc_survives_gain_and_bias_that_break_ssd(name):
+    image = picture("camera")
+    frame, truth = moved(image, SQUARE, SHIFT)
+    darker = np.clip(0.5 * frame.astype(float) + 60, 0, 255).astype(np.uint8)
+    results = {}
+    for am in ("ssd", "ncc"):
+        tracker = make_tracker(name, am=am)
+        tracker.initialize(image, SQUARE)
+        results[am] = tracker.update(darker)
+    assert results["ncc"].ok and corner_error(results["ncc"].corners, truth) < 0.1
+    ssd = results["ssd"]
+    assert not ssd.ok or corner_error(ssd.corners, truth) > 1.0
+
+
+@pytest.mark.parametrize("am", ["ssd", "ncc"])
+def test_failure_on_occlusion_then_recovery_from_last_good_state(am):
+    image = picture("camera")
+    tracker = make_tracker("esm", am=am)
+    tracker.initialize(image, SQUARE)
+    occluded = image.copy()
+    occluded[140:260, 190:310] = picture("coins")[:120, :120]
+    assert not tracker.update(occluded).ok
+    state = tracker.update(image)  # the target reappears where it was last seen
+    assert state.ok and corner_error(state.corners, SQUARE) < 0.1
+
+
+@pytest.mark.parametrize("name", ["esm", "ic", "lmes", "lk", "ecc"])
+def test_failure_when_target_jumps_out_of_the_image(name):
+    image = picture("camera")
+    corner = np.array([[440.0, 380.0], [510.0, 380.0], [510.0, 450.0], [440.0, 450.0]])
+    tracker = make_tracker(name)
+    tracker.initialize(image, corner)
+    shifted = np.roll(image, (60, 60), axis=(0, 1))  # the target jumps to x, y = 500..570 (> 512)
+    assert not tracker.update(shifted).ok
+
+
+def test_reinitialize_keeps_the_template():
+    image = picture("camera")
+    tracker = make_tracker("ic")
+    tracker.initialize(image, SQUARE)
+    tracker.reinitialize(image, SQUARE + np.array([3.0, -2.0]))
+    state = tracker.update(image)
+    assert state.ok and corner_error(state.corners, SQUARE) < 0.1
