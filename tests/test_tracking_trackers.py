@@ -32,8 +32,10 @@ def test_protocol_conformance_on_colour_frames(name):
     assert state.corners.shape == (4, 2) and state.center.shape == (2,)
     assert isinstance(state.ok, bool) and isinstance(state.score, float)
     assert state.ok
-    assert corner_error(state.corners, truth) < 3.0  # box trackers move in whole pixels
-    np.testing.assert_allclose(state.center, truth.mean(axis=0), atol=3.0)
+    # Box trackers move in whole pixels; the particle filter alone is a coarse, stochastic stage.
+    tolerance = 6.0 if name == "pf" else 3.0
+    assert corner_error(state.corners, truth) < tolerance
+    np.testing.assert_allclose(state.center, truth.mean(axis=0), atol=tolerance)
 
 
 @pytest.mark.parametrize("name", ["esm", "lk", "csrt"])

@@ -51,6 +51,7 @@ class RegistrationParams:
     particles: int = 200
     pf_iterations: int = 5
     pf_sigma: float = 6.0  # corner noise of the particle filter (px)
+    pf_resolution: int = 25  # the particles' likelihood grid (coarser than the main grid: speed)
     grid: int = 5  # LMES: grid x grid patch trackers
     patch_resolution: int = 10
     patch_iterations: int = 10
@@ -70,6 +71,7 @@ class RegistrationParams:
         in_range("point_size", self.point_size, 8.0, 1e4)
         _integer("particles", self.particles, 2, 10000)
         _integer("pf_iterations", self.pf_iterations, 1, 100)
+        _integer("pf_resolution", self.pf_resolution, 4, 150)
         in_range("pf_sigma", self.pf_sigma, 0.0, 1e3, low_open=True)
         _integer("grid", self.grid, 2, 20)
         _integer("patch_resolution", self.patch_resolution, 4, 50)
@@ -105,7 +107,8 @@ def _search(
     if name in iterative:
         return iterative[name](model, p.max_iterations, p.epsilon)
     if name == "pf":
-        return ParticleFilter(model, rng, p.particles, p.pf_iterations, p.pf_sigma)
+        coarse = Model(model.ssm, model.am, p.pf_resolution)
+        return ParticleFilter(coarse, rng, p.particles, p.pf_iterations, p.pf_sigma)
     if name == "pffc":
         return Cascade([_search("pf", model, p, rng), _search("fc", model, p, rng)])
     if name == "lmes":

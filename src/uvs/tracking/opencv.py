@@ -18,7 +18,7 @@ from collections.abc import Callable
 import cv2
 import numpy as np
 
-from uvs.errors import ParameterError
+from uvs.errors import ParameterError, choice
 from uvs.protocols import Frame, TrackState
 from uvs.tracking.images import bgr_uint8, frame_array, grey_float, grey_uint8
 from uvs.tracking.regions import centroid, parse_region, quad_problem, square_around
@@ -140,12 +140,23 @@ class BoxTracker:
         return _state(points, bool(found), float(found), arr.shape[1], arr.shape[0])
 
 
-class ECCTracker:
-    """``findTransformECC`` (homography) frame to frame against the first template."""
+ECC_MOTIONS = {"homography": cv2.MOTION_HOMOGRAPHY, "affine": cv2.MOTION_AFFINE}
 
-    def __init__(self, max_iterations: int = 30, epsilon: float = 1e-4, min_score: float = 0.5):
+
+class ECCTracker:
+    """``findTransformECC`` (homography or affine) frame to frame against the first template."""
+
+    def __init__(
+        self,
+        max_iterations: int = 30,
+        epsilon: float = 1e-4,
+        min_score: float = 0.5,
+        motion: str = "homography",
+    ):
         self.criteria = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, max_iterations, epsilon)
         self.min_score = min_score
+        self.motion = ECC_MOTIONS[choice("motion", motion, ECC_MOTIONS)]
+        self.rows = 3 if motion == "homography" else 2
 
     def initialize(self, frame: Frame | np.ndarray, region: np.ndarray) -> None:
         arr = frame_array(frame)
@@ -156,23 +167,24 @@ class ECCTracker:
         hi = np.ceil(quad.max(axis=0)).astype(int) + 1
         self.template = grey_float(arr[lo[1] : hi[1], lo[0] : hi[0]])
         self.template_quad = quad - lo  # the region in template pixels
-        self.warp = np.array([[1, 0, lo[0]], [0, 1, lo[1]], [0, 0, 1]], dtype=np.float32)
+        self.warp = np.array([[1, 0, lo[0]], [0, 1, lo[1]], [0, 0, 1]], np.float32)[: self.rows]
 
     def reinitialize(self, frame: Frame | np.ndarray, region: np.ndarray) -> None:
         arr = frame_array(frame)
         quad = parse_region(region, arr.shape[1], arr.shape[0])
-        self.warp = homography(self.template_quad, quad).astype(np.float32)
+        self.warp = homography(self.template_quad, quad).astype(np.float32)[: self.rows]
 
     def update(self, frame: Frame | np.ndarray) -> TrackState:
         arr = frame_array(frame)
         grey = grey_float(arr)
         try:
             score, warp = cv2.findTransformECC(
-                self.template, grey, self.warp.copy(), cv2.MOTION_HOMOGRAPHY, self.criteria, None, 5
+                self.template, grey, self.warp.copy(), self.motion, self.criteria, None, 5
             )
-        except cv2.error:
+        except cv2.error:  # raised when ECC diverges
             score, warp = -1.0, self.warp
-        quad = project(warp.astype(float), self.template_quad)
+        full = np.vstack([warp, [0.0, 0.0, 1.0]]) if self.rows == 2 else warp.astype(float)
+        quad = project(full, self.template_quad)
         state = _state(quad, score >= self.min_score, score, arr.shape[1], arr.shape[0])
         if state.ok:
             self.warp = warp

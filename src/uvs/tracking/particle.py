@@ -3,6 +3,8 @@
 Each iteration perturbs the particles' corners with Gaussian noise (shrinking by ``anneal`` per
 iteration), weighs them by the AM similarity, resamples, and keeps the best warp seen. The current
 state is always a candidate, so the search never returns a worse patch than it started from.
+The likelihood is evaluated on the model's (coarse) grid over the image shrunk to the grid's
+spacing, so that sparse samples do not alias.
 """
 
 from __future__ import annotations
@@ -32,11 +34,18 @@ class ParticleFilter(TemplateSearch):
         self.sigma, self.anneal, self.temperature = sigma, anneal, temperature
         # Least-squares map from corner displacements (unit-square units) to SSM parameters.
         self._from_corners = np.linalg.pinv(model.ssm.corner_jacobian())
+        self.shrink = 1.0
+
+    def setup(self, image: Image, H: np.ndarray) -> None:
+        self.shrink = min(1.0, self.model.resolution / max(_side(H), 1.0))
+        super().setup(image.downscaled(self.shrink), H)
+
+    def similarity(self, image: Image, H: np.ndarray) -> float:
+        return super().similarity(image.downscaled(self.shrink), H)
 
     def search(self, image: Image, H: np.ndarray) -> tuple[np.ndarray, int]:
-        quad = corners(H)
-        side = float(np.mean(np.linalg.norm(quad - np.roll(quad, 1, axis=0), axis=1)))
-        sigma = self.sigma / max(side, 1.0)
+        image = image.downscaled(self.shrink)
+        sigma = self.sigma / max(_side(H), 1.0)
         cloud = np.broadcast_to(np.eye(3), (self.particles, 3, 3))
         best, best_score = np.eye(3), -np.inf
         for _ in range(self.iterations):
@@ -59,3 +68,9 @@ class ParticleFilter(TemplateSearch):
         cumulative = np.cumsum(weights / weights.sum())
         positions = (self.rng.random() + np.arange(len(scores))) / len(scores)
         return np.minimum(np.searchsorted(cumulative, positions), len(scores) - 1)
+
+
+def _side(H: np.ndarray) -> float:
+    """Mean side length (px) of the region at state H."""
+    quad = corners(H)
+    return float(np.mean(np.linalg.norm(quad - np.roll(quad, 1, axis=0), axis=1)))
