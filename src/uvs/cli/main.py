@@ -10,11 +10,12 @@ import argparse
 import logging
 import sys
 
-from uvs.cli import demo, experiment
+from uvs.cli import demo, experiment, ros
 from uvs.control.jacobian import DegenerateJacobianError
 from uvs.errors import ConfigError, ParameterError
+from uvs.ros.env import RosUnavailable
 
-COMMANDS = (demo, experiment)
+COMMANDS = (demo, experiment, ros)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -33,6 +34,9 @@ def main(argv: list[str] | None = None) -> int:
         return args.func(args)
     except (ParameterError, ConfigError) as exc:
         print(f"uvs: error: {exc}", file=sys.stderr)
+        return 2
+    except RosUnavailable as exc:
+        print(f"uvs: {exc}", file=sys.stderr)
         return 2
     except DegenerateJacobianError as exc:
         print(f"uvs: {exc}", file=sys.stderr)

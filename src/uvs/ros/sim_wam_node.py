@@ -1,0 +1,195 @@
+"""A simulated Barrett ``wam_node``: a simulated WAM behind the real node's topics and services.
+
+Semantics follow barrett-ros-pkg (see shared/reference/ros.md): joint_states and pose published
+every control period; ``jnt_vel_cmd`` / ``jnt_pos_cmd`` streams that hold the position 0.3 s after
+their last message; joint velocity beats joint position when both are live; the first velocity
+message after a mode change is applied as zero; commands of the wrong length are refused.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from uvs.errors import ParameterError, finite_vector
+from uvs.robots import ActiveSubset, RobotDescription
+from uvs.ros.env import import_ros
+from uvs.ros.messages import load
+from uvs.sim.clock import SimClock
+from uvs.sim.geometric import SimArm
+
+log = logging.getLogger(__name__)
+
+STREAM_TIMEOUT = 0.3  # s without a real-time command before the node holds
+
+
+class SimWamNode:
+    """Serves ``namespace``/{joint_states, pose, jnt_vel_cmd, jnt_pos_cmd, joint_move, go_home,
+    hold_joint_pos, gravity_comp} for a simulated arm, paced to wall time."""
+
+    def __init__(self, robot: RobotDescription, arm: SimArm, namespace: str = "/wam"):
+        self.robot, self.arm, self.ns = robot, arm, namespace.rstrip("/")
+        self.clock: SimClock = arm.clock
+        self.lock = threading.Lock()
+        self.mode = "hold"  # hold, idle, velocity, position, move
+        self.last_stream = -np.inf  # clock time of the last real-time command
+        self.gravity = True
+        self._setup_ros()
+
+    def _setup_ros(self) -> None:
+        rospy = import_ros("rospy")
+        from geometry_msgs.msg import PoseStamped
+        from sensor_msgs.msg import JointState
+        from std_srvs.srv import Empty, EmptyResponse
+
+        msgs, srvs = load("wam_msgs"), load("wam_srvs")
+        self._rospy, self._empty = rospy, EmptyResponse
+        self._joint_state = JointState(name=[f"wam_j{i + 1}" for i in range(self.robot.dof)])
+        self._pose = PoseStamped()
+        self._pose.header.frame_id = "wam/base_link"
+        ns = self.ns
+        self.pub_joints = rospy.Publisher(f"{ns}/joint_states", JointState, queue_size=1)
+        self.pub_pose = rospy.Publisher(f"{ns}/pose", PoseStamped, queue_size=1)
+        rospy.Subscriber(f"{ns}/jnt_vel_cmd", msgs.RTJointVel, self._on_velocity, queue_size=1)
+        rospy.Subscriber(f"{ns}/jnt_pos_cmd", msgs.RTJointPos, self._on_position, queue_size=1)
+        rospy.Service(f"{ns}/joint_move", srvs.JointMove, self._on_joint_move)
+        rospy.Service(f"{ns}/hold_joint_pos", srvs.Hold, self._on_hold)
+        rospy.Service(f"{ns}/gravity_comp", srvs.GravityComp, self._on_gravity)
+        rospy.Service(f"{ns}/go_home", Empty, self._on_go_home)
+        self._srv_response = {
+            "joint_move": srvs.JointMoveResponse,
+            "hold": srvs.HoldResponse,
+            "gravity": srvs.GravityCompResponse,
+        }
+
+    # --- commands -------------------------------------------------------------------------
+    def _vector(self, name: str, values: list[float]) -> np.ndarray:
+        """A DOF-length finite command, or ParameterError (logged and refused)."""
+        try:
+            return finite_vector(name, values, self.robot.dof)
+        except ParameterError as exc:
+            log.error("refused: %s", exc)
+            raise
+
+    def _on_velocity(self, msg) -> None:  # noqa: ANN001 (rospy message)
+        try:
+            qdot = self._vector("velocities", msg.velocities)
+        except ParameterError:
+            return
+        with self.lock:
+            if self.mode != "velocity":  # wam_node applies the first message as zero
+                self.mode, qdot = "velocity", np.zeros(self.robot.dof)
+            self.last_stream = self.clock.now()
+            self.arm.command_velocity(
+                np.clip(qdot, -self.arm.limits.velocity, self.arm.limits.velocity)
+            )
+
+    def _on_position(self, msg) -> None:  # noqa: ANN001
+        try:
+            q = self._vector("joints", msg.joints)
+        except ParameterError:
+            return
+        with self.lock:
+            if self.mode == "velocity" and self._stream_live():
+                return  # joint velocity has priority over joint position
+            self.mode, self.last_stream = "position", self.clock.now()
+            self.arm.move_to(
+                np.clip(q, self.arm.limits.lower, self.arm.limits.upper), blocking=False
+            )
+
+    def _on_joint_move(self, req):  # noqa: ANN001, ANN202
+        q = self._checked_goal(req.joints)
+        with self.lock:
+            self.mode = "move"
+            self.arm.move_to(q, blocking=False)
+        return self._srv_response["joint_move"]()
+
+    def _checked_goal(self, values: list[float]) -> np.ndarray:
+        try:
+            q = self._vector("joints", values)
+        except ParameterError as exc:
+            raise self._rospy.ServiceException(str(exc)) from None
+        if not self.arm.limits.contains(q):
+            raise self._rospy.ServiceException(f"joints {q} outside the joint limits")
+        return q
+
+    def _on_go_home(self, _req):  # noqa: ANN001, ANN202
+        with self.lock:
+            self.mode = "move"
+            home = home_within_limits(self.robot)
+            self.arm.move_to(home, blocking=False)
+        while not self._rospy.is_shutdown():  # blocking, as the real node's go_home
+            with self.lock:
+                q, qdot = self.arm.joint_positions(), self.arm.joint_velocities()
+            if np.linalg.norm(q - home) < 1e-3 and np.linalg.norm(qdot) < 1e-3:
+                break
+            time.sleep(0.01)
+        return self._empty()
+
+    def _on_hold(self, req):  # noqa: ANN001, ANN202
+        with self.lock:
+            self.arm.stop()
+            self.mode = "hold" if req.hold else "idle"
+        return self._srv_response["hold"]()
+
+    def _on_gravity(self, req):  # noqa: ANN001, ANN202
+        self.gravity = bool(req.gravity)
+        return self._srv_response["gravity"]()
+
+    # --- control loop ---------------------------------------------------------------------
+    def _stream_live(self) -> bool:
+        return self.clock.now() - self.last_stream <= STREAM_TIMEOUT
+
+    def _control_tick(self) -> None:
+        if self.mode in ("velocity", "position") and not self._stream_live():
+            self.arm.stop()  # hold the current position
+            self.mode = "hold"
+        self.clock.tick()
+
+    def _publish(self) -> None:
+        q, qdot = self.arm.joint_positions(), self.arm.joint_velocities()
+        stamp = self._rospy.Time.now()
+        js = self._joint_state
+        js.header.stamp, js.position, js.velocity = stamp, q.tolist(), qdot.tolist()
+        js.effort = [0.0] * self.robot.dof  # a kinematic arm has no torques
+        self.pub_joints.publish(js)
+        T = self.arm.subset.chain.fk(self.arm.subset.expand(q))
+        pose = self._pose
+        pose.header.stamp = stamp
+        pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = T[:3, 3]
+        o = pose.pose.orientation
+        o.x, o.y, o.z, o.w = Rotation.from_matrix(T[:3, :3]).as_quat()
+        self.pub_pose.publish(pose)
+
+    def spin(self, duration: float | None = None) -> None:
+        """Run the control loop in real time until ROS shuts down (or ``duration`` seconds)."""
+        period = self.clock.period
+        start = time.perf_counter()
+        next_tick = start
+        while not self._rospy.is_shutdown():
+            with self.lock:
+                self._control_tick()
+                self._publish()
+            next_tick += period
+            now = time.perf_counter()
+            if duration is not None and now - start >= duration:
+                return
+            if next_tick > now:
+                time.sleep(next_tick - now)
+            elif now - next_tick > 0.1:  # far behind: drop the backlog instead of racing
+                next_tick = now
+
+
+def home_within_limits(robot: RobotDescription) -> np.ndarray:
+    """Home, clamped into the joint limits (the WAM's home J4 = 3.13 rests past its 3.1 limit)."""
+    return np.clip(robot.home, robot.lower, robot.upper)
+
+
+def simulated_wam(robot: RobotDescription) -> SimArm:
+    """A kinematic WAM with every joint active, at home, on a 500 Hz clock."""
+    home = home_within_limits(robot)
+    return SimArm(ActiveSubset(robot, range(robot.dof), locked=home), home, SimClock(0.002))

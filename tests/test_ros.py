@@ -1,0 +1,261 @@
+"""ROS 1 integration: a real rosmaster on loopback, the simulated wam_node, the WAM client."""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from uvs.ros.env import RosUnavailable, check_master, import_ros
+
+try:
+    import_ros("rospy")
+    import_ros("genpy")
+    MASTER = subprocess.run(["which", "rosmaster"], capture_output=True).returncode == 0
+except RosUnavailable as exc:  # pragma: no cover - depends on the machine
+    pytest.skip(f"ROS 1 not installed: {exc}", allow_module_level=True)
+if not MASTER:  # pragma: no cover
+    pytest.skip("rosmaster not installed (Debian python3-rosmaster)", allow_module_level=True)
+
+pytestmark = pytest.mark.ros
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _wait_port(port: int, timeout: float = 15.0) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        try:
+            check_master(f"http://127.0.0.1:{port}", timeout=0.2)
+            return
+        except RosUnavailable:
+            time.sleep(0.1)
+    raise RuntimeError(f"rosmaster did not open port {port}")
+
+
+@pytest.fixture(scope="module")
+def ros_env(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, str]]:
+    """A rosmaster of our own on 127.0.0.1 and a free port; stopped by PID afterwards."""
+    home = tmp_path_factory.mktemp("ros_home")
+    port = _free_port()
+    env = {
+        "ROS_MASTER_URI": f"http://127.0.0.1:{port}",
+        "ROS_IP": "127.0.0.1",
+        "ROS_HOSTNAME": "127.0.0.1",
+        "ROS_HOME": str(home),
+        "ROS_LOG_DIR": str(home / "log"),
+        "XDG_CACHE_HOME": str(home / "cache"),
+    }
+    saved = {k: os.environ.get(k) for k in env}
+    os.environ.update(env)
+    master = subprocess.Popen(
+        ["rosmaster", "--core", "-p", str(port)],
+        env={**os.environ},
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    try:
+        _wait_port(port)
+        yield env
+    finally:
+        master.terminate()
+        master.wait(timeout=10)
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def _start_node(namespace: str) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", "uvs.cli.main", "ros", "sim-wam", "--namespace", namespace],
+        env={**os.environ},
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    proc.send_signal(signal.SIGINT)
+    try:
+        proc.wait(timeout=5)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+
+
+@pytest.fixture(scope="module")
+def sim_wam(ros_env: dict[str, str]) -> Iterator[str]:
+    node = _start_node("/wam")
+    yield "/wam"
+    _stop(node)
+
+
+@pytest.fixture(scope="module")
+def client(sim_wam: str):
+    from uvs.robots import wam7
+    from uvs.ros.wam_client import WamClient
+
+    arm = WamClient(wam7(), (0, 1, 3), namespace=sim_wam, connect_timeout=20.0)
+    yield arm
+    arm.close()
+
+
+def _ros_md5(text: str) -> str:
+    return hashlib.md5(text.encode()).hexdigest()
+
+
+def test_md5_sums_match_the_reference_definitions(ros_env: dict[str, str]) -> None:
+    """md5 = md5 of the field list (nested types replaced by their md5; srv: request + response)."""
+    from uvs.ros.messages import load
+
+    msgs, srvs = load("wam_msgs"), load("wam_srvs")
+    expected_msgs = {
+        "RTJointVel": "float32[] velocities",
+        "RTJointPos": "float32[] joints\nfloat32[] rate_limits",
+        "RTCartVel": "float32[3] direction\nfloat32 magnitude",
+        "RTCartPos": "float32[3] position\nfloat32[3] rate_limits",
+    }
+    for name, text in expected_msgs.items():
+        assert getattr(msgs, name)._md5sum == _ros_md5(text), name
+    point = _ros_md5("float64 x\nfloat64 y\nfloat64 z")
+    quaternion = _ros_md5("float64 x\nfloat64 y\nfloat64 z\nfloat64 w")
+    pose = _ros_md5(f"{point} position\n{quaternion} orientation")
+    from geometry_msgs.msg import Pose
+
+    assert Pose._md5sum == pose  # our rule reproduces Debian's geometry_msgs
+    expected_srvs = {
+        "JointMove": "float32[] joints",
+        "Hold": "bool hold",
+        "GravityComp": "bool gravity",
+        "CartPosMove": "float32[3] position",
+        "PoseMove": f"{pose} pose",
+    }
+    for name, request in expected_srvs.items():
+        assert getattr(srvs, name)._md5sum == _ros_md5(request), name
+
+
+def test_joint_move_moves_the_arm(client) -> None:  # noqa: ANN001
+    start = client.joint_positions()
+    goal = start + np.array([0.15, 0.1, -0.2])
+    client.move_to(goal)
+    np.testing.assert_allclose(client.joint_positions(), goal, atol=2e-3)
+    full = client._full_positions()
+    np.testing.assert_allclose(
+        np.delete(full, [0, 1, 3]), np.delete(client.locked, [0, 1, 3]), atol=1e-6
+    )  # locked joints stay put
+
+
+def test_velocity_command_moves_at_the_commanded_rate(client) -> None:  # noqa: ANN001
+    q0 = client.joint_positions()
+    client.command_velocity(np.array([0.0, 0.1, 0.0]))
+    time.sleep(1.0)
+    moved = client.joint_positions() - q0
+    client.stop()
+    # ~0.1 rad over 1 s of streaming (first message applied as zero, ramp of 0.01 s)
+    assert 0.06 < moved[1] < 0.13
+    assert abs(moved[0]) < 1e-3 and abs(moved[2]) < 1e-3
+
+
+def test_wrong_length_joint_move_is_refused(client) -> None:  # noqa: ANN001
+    rospy = import_ros("rospy")
+    time.sleep(0.2)  # let any earlier motion settle
+    before = client._full_positions()
+    with pytest.raises(rospy.ServiceException, match="7 numbers"):
+        client._joint_move([0.0, 0.0, 0.0])
+    time.sleep(0.2)
+    np.testing.assert_allclose(client._full_positions(), before, atol=1e-6)
+
+
+def test_client_rejects_bad_commands(client) -> None:  # noqa: ANN001
+    from uvs.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="qdot"):
+        client.command_velocity(np.array([np.nan, 0.0, 0.0]))
+    with pytest.raises(ParameterError, match="qdot"):
+        client.command_velocity(np.array([0.1, 0.0]))
+    with pytest.raises(ParameterError, match="q"):
+        client.move_to(np.array([5.0, 0.0, 0.0]))
+
+
+KILLED_CLIENT = """
+import sys, time, numpy as np
+from uvs.robots import wam7
+from uvs.ros.wam_client import WamClient
+arm = WamClient(wam7(), (0, 1, 3), namespace=sys.argv[1], node_name="victim", connect_timeout=20)
+arm.command_velocity(np.array([0.2, 0.0, 0.0]))
+print("streaming", flush=True)
+time.sleep(60)
+"""
+
+
+def test_killed_client_makes_the_node_hold(client, tmp_path: Path) -> None:  # noqa: ANN001
+    """After the last jnt_vel_cmd the node holds within 0.3 s + one control period."""
+    script = tmp_path / "victim.py"
+    script.write_text(KILLED_CLIENT)
+    victim = subprocess.Popen(
+        [sys.executable, str(script), "/wam"], env={**os.environ}, stdout=subprocess.PIPE, text=True
+    )
+    try:
+        assert victim.stdout.readline().strip() == "streaming"
+        time.sleep(0.6)  # moving at 0.2 rad/s
+        q_kill = client.joint_positions()[0]
+        victim.kill()
+        victim.wait()
+        time.sleep(1.0)
+        q_after = client.joint_positions()[0]
+        time.sleep(0.5)
+        q_later = client.joint_positions()[0]
+    finally:
+        victim.kill()
+    # after its last message (<= one 50 Hz client period before the kill) the arm moves
+    # 0.2 rad/s for at most 0.3 s + one 2 ms control period; plus our state's age (< 20 ms)
+    assert 0.0 <= q_after - q_kill <= 0.2 * (0.3 + 0.002 + 0.02 + 0.02)
+    assert q_after - q_kill > 0.2 * 0.25  # it did keep going until the timeout
+    assert abs(q_later - q_after) < 1e-6  # and holds
+
+
+def test_stale_joint_states_stop_the_client(ros_env: dict[str, str]) -> None:
+    from uvs.robots import wam7
+    from uvs.ros.wam_client import StaleData, WamClient
+
+    node = _start_node("/stale")
+    try:
+        arm = WamClient(wam7(), (1, 3), namespace="/stale", stale_after=0.3, connect_timeout=20)
+        arm.joint_positions()
+    finally:
+        _stop(node)
+    time.sleep(0.5)
+    with pytest.raises(StaleData, match="old"):
+        arm.joint_positions()
+    arm.close()
+
+
+def test_no_master_is_a_clear_error_not_a_hang(tmp_path: Path) -> None:
+    port = _free_port()
+    env = {**os.environ, "ROS_MASTER_URI": f"http://127.0.0.1:{port}"}
+    start = time.monotonic()
+    done = subprocess.run(
+        [sys.executable, "-m", "uvs.cli.main", "ros", "sim-wam"],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=30,
+    )
+    assert done.returncode == 2
+    assert "no ROS master" in done.stderr and time.monotonic() - start < 15
