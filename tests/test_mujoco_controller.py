@@ -30,7 +30,7 @@ class Rig:
         self.data.qpos[:] = q0
         mujoco.mj_forward(self.model, self.data)
         self.ctl = WamController(self.model, self.data, ROBOT)
-        self.t, self.q, self.qd, self.tau = [], [], [], []
+        self.t, self.q, self.qd, self.tau, self.control = [], [], [], [], []
 
     def run(self, seconds: float) -> None:
         for _ in range(round(seconds / self.model.opt.timestep)):
@@ -40,6 +40,7 @@ class Rig:
             self.q.append(self.data.qpos.copy())
             self.qd.append(self.data.qvel.copy())
             self.tau.append(self.data.actuator_force.copy())
+            self.control.append(self.ctl.control.copy())
 
     def tool(self) -> np.ndarray:
         mujoco.mj_kinematics(self.model, self.data)
@@ -149,9 +150,10 @@ def test_torque_limits_are_never_exceeded():
     rig.ctl.hold(START + np.array([1.5, 1.5, 1.5, 1.5, 1.0, 1.0, 1.0]))  # a huge error
     rig.run(0.5)
     limits = np.array(ROBOT.position_gains.torque_limits)
-    tau = np.abs(rig.tau)
-    assert np.all(tau <= limits + 1e-9)
-    assert np.any(np.isclose(tau, limits))  # it did saturate
+    control = np.abs(rig.control)
+    assert np.all(control <= limits + 1e-9)
+    assert np.any(np.isclose(control, limits))  # it did saturate
+    assert np.all(np.abs(rig.tau) <= rig.ctl.peak_torque + 1e-9)
 
 
 def test_joint_limits_are_never_exceeded_under_velocity_commands():

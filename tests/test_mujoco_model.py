@@ -62,8 +62,9 @@ def test_inertia_limits_and_torque_limits_come_from_the_description(robot):
         low, high = model.joint(name).range
         assert low == min(robot.lower[i], robot.home[i])
         assert high == max(robot.upper[i], robot.home[i])
-        limit = robot.position_gains.torque_limits[i]
-        np.testing.assert_allclose(model.actuator(name).ctrlrange, [-limit, limit])
+        peak = JointDynamics().peak_torque[i]
+        np.testing.assert_allclose(model.actuator(name).ctrlrange, [-peak, peak])
+        assert peak > robot.position_gains.torque_limits[i]
     assert model.opt.timestep == pytest.approx(0.002)
 
 

@@ -36,9 +36,12 @@ def run_demo(
     cameras: int = 2,
     depth: bool = False,
     target: list[float] | None = None,
+    world_name: str = "geometric",
 ) -> dict:
-    """Run the demo and write its run folder; returns the summary."""
-    spec = EpisodeSpec(scene="3dof", cameras=cameras, depth=depth, servo=config)
+    """Run the demo on ``world_name`` and write its run folder; returns the summary."""
+    spec = EpisodeSpec(
+        scene="3dof", cameras=cameras, depth=depth, servo=config, world_name=world_name
+    )
     world = spec.world(seed)
     goal = world.layout.check_target(target, "target") if target else goal_for(world, seed)
     run_dir = out / f"demo-seed{seed}-{time.strftime('%Y%m%d-%H%M%S')}"
@@ -63,7 +66,7 @@ def run_demo(
             "limit_violations": world.arm.violations,
             "sim_time_s": world.clock.now(),
             "seed": seed,
-            "world": "geometric",
+            "world": world_name,
             "scene": "3dof",
             "cameras": cameras,
             "depth": depth,
@@ -82,7 +85,7 @@ def run_demo(
     return json.loads((run_dir / "summary.json").read_text())
 
 
-WORLDS = ("geometric",)  # mujoco and ros come with their issues
+WORLDS = ("geometric", "mujoco")  # ros comes with its issue
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -138,5 +141,6 @@ def run(args: argparse.Namespace) -> int:
         cameras=args.cameras,
         depth=args.depth,
         target=args.target,
+        world_name=args.world,
     )
     return 0 if summary["success"] else 1

@@ -6,6 +6,7 @@ import argparse
 import json
 
 from uvs.errors import ParameterError
+from uvs.experiments.episode import WORLDS
 from uvs.experiments.tables import EXPERIMENTS, format_table, run_experiment
 
 
@@ -15,6 +16,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--episodes", type=int, default=200)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--mode", choices=("position", "velocity"), default=None)
+    parser.add_argument("--world", choices=WORLDS, default="geometric", help="simulator")
     parser.add_argument("--json", action="store_true", help="one JSON object per row")
     parser.set_defaults(func=run)
 
@@ -23,7 +25,12 @@ def run(args: argparse.Namespace) -> int:
     if args.episodes < 1:
         raise ParameterError("episodes", args.episodes, "an integer >= 1")
     rows = run_experiment(
-        args.name, args.episodes, args.seed, mode=args.mode, progress=not args.json
+        args.name,
+        args.episodes,
+        args.seed,
+        mode=args.mode,
+        world=args.world,
+        progress=not args.json,
     )
     if args.json:
         for row in rows:

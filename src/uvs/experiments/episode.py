@@ -1,4 +1,4 @@
-"""One servo episode on the geometric world: sample a reachable goal, explore, servo."""
+"""One servo episode on a simulated world: sample a reachable goal, explore, servo."""
 
 from __future__ import annotations
 
@@ -10,13 +10,25 @@ import numpy as np
 from uvs.control.jacobian import explore_jacobian
 from uvs.control.records import Observer, StepRecord
 from uvs.control.servo import Servo, ServoConfig, ServoResult
-from uvs.sim.geometric import GeometricWorld
+from uvs.errors import choice
+from uvs.sim.geometric import GeometricWorld, SimWorld
 from uvs.sim.scenes import scene
+
+WORLDS = ("geometric", "mujoco")
+
+
+def world_class(name: str) -> type[SimWorld]:
+    """The world called ``name`` (MuJoCo is imported only when asked for)."""
+    if choice("world", name, WORLDS) == "mujoco":
+        from uvs.sim.mujoco.world import MujocoWorld
+
+        return MujocoWorld
+    return GeometricWorld
 
 
 @dataclass(frozen=True)
 class EpisodeSpec:
-    """What to run: scene, sensing, and the servo's configuration."""
+    """What to run: world, scene, sensing, and the servo's configuration."""
 
     scene: str = "3dof"
     cameras: int = 2
@@ -27,10 +39,11 @@ class EpisodeSpec:
     model_based: bool = False
     delta: float = 0.15
     servo: ServoConfig = field(default_factory=ServoConfig)
+    world_name: str = "geometric"  # one of WORLDS
 
-    def world(self, seed: int) -> GeometricWorld:
+    def world(self, seed: int) -> SimWorld:
         """The world of episode ``seed`` (sensor noise seeded apart from the goal)."""
-        return GeometricWorld.build(
+        return world_class(self.world_name).build(
             scene(self.scene),
             cameras=self.cameras,
             depth=self.depth,
@@ -65,14 +78,14 @@ class StepLog(Observer):
         self.records.append(record)
 
 
-def goal_for(world: GeometricWorld, seed: int) -> np.ndarray:
+def goal_for(world: SimWorld, seed: int) -> np.ndarray:
     """The goal of episode ``seed``: the same for every method compared on that seed."""
     return world.sample_target(np.random.default_rng([seed, 0]))[1]
 
 
 def run_episode(
     spec: EpisodeSpec, seed: int, observers: Sequence[Observer] = ()
-) -> tuple[EpisodeResult, ServoResult, GeometricWorld]:
+) -> tuple[EpisodeResult, ServoResult, SimWorld]:
     """Run episode ``seed`` of ``spec`` and report how it went."""
     world = spec.world(seed)
     goal = goal_for(world, seed)

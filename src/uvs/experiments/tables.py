@@ -15,7 +15,8 @@ import numpy as np
 from tqdm import tqdm
 
 from uvs.control.servo import ServoConfig
-from uvs.experiments.episode import EpisodeResult, EpisodeSpec, run_episode
+from uvs.errors import choice
+from uvs.experiments.episode import WORLDS, EpisodeResult, EpisodeSpec, run_episode
 
 
 @dataclass(frozen=True)
@@ -118,13 +119,21 @@ EXPERIMENTS: dict[str, tuple[str, Callable[[], Iterator[Variant]], tuple[str, ..
 
 
 def run_experiment(
-    name: str, episodes: int, seed: int, *, mode: str | None = None, progress: bool = True
+    name: str,
+    episodes: int,
+    seed: int,
+    *,
+    mode: str | None = None,
+    world: str = "geometric",
+    progress: bool = True,
 ) -> list[dict[str, Any]]:
-    """Rows of experiment ``name``: episodes ``seed .. seed + episodes - 1`` for every variant."""
+    """Rows of experiment ``name``: episodes ``seed .. seed + episodes - 1`` for every variant,
+    on the ``world`` simulator (one of ``episode.WORLDS``)."""
+    choice("world", world, WORLDS)
     _, variants, _ = EXPERIMENTS[name]
     rows: list[dict[str, Any]] = []
     for variant in variants():
-        spec = variant.spec
+        spec = dataclasses.replace(variant.spec, world_name=world)
         if mode is not None:
             spec = dataclasses.replace(spec, servo=spec.servo.model_copy(update={"mode": mode}))
         seeds = range(seed, seed + episodes)

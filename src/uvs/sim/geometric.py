@@ -15,7 +15,7 @@ import numpy as np
 from uvs.control.features import FeatureLayout
 from uvs.errors import ParameterError, finite_vector, positive
 from uvs.geometry import PinholeCamera
-from uvs.protocols import JointLimits
+from uvs.protocols import Arm, JointLimits
 from uvs.robots.description import ActiveSubset
 from uvs.sim.clock import SimClock
 from uvs.sim.scenes import ServoScene
@@ -200,7 +200,10 @@ class PointSensor:
 
     def true_features(self, q: np.ndarray) -> np.ndarray:
         """Noise-free features at joint positions ``q``."""
-        X = self.point(q)
+        return self.features_at(self.point(q))
+
+    def features_at(self, X: np.ndarray) -> np.ndarray:
+        """Noise-free features of the world point ``X``."""
         uv, depth = zip(*(cam.project(X) for cam in self.cameras), strict=True)
         return self.layout.stack([np.atleast_2d(p) for p in uv], [np.atleast_1d(d) for d in depth])
 
@@ -214,9 +217,12 @@ class PointSensor:
                 rows.append(cam.depth_jacobian(X)[None, :] @ Jx)
         return np.vstack(rows)
 
+    def observed_point(self) -> np.ndarray:
+        """Where the sensor sees the marker now (as it was ``latency`` seconds ago)."""
+        return self.point(self.arm.position_at(self.arm.clock.now() - self.latency))
+
     def measure(self) -> np.ndarray:
-        q = self.arm.position_at(self.arm.clock.now() - self.latency)
-        y = self.true_features(q)
+        y = self.features_at(self.observed_point())
         noise = np.full(self.size, self.pixel_noise)
         for s in self.layout.slots:
             if s.z is not None:
@@ -224,8 +230,48 @@ class PointSensor:
         return y + self.rng.normal(0.0, 1.0, self.size) * noise
 
 
+class SimWorld:
+    """What every simulated world shares: target sampling and visibility through its sensor.
+
+    Subclasses provide ``scene``, ``arm``, ``clock`` and ``sensor`` (a :class:`PointSensor`).
+    """
+
+    scene: ServoScene
+    arm: Arm
+    sensor: PointSensor
+
+    @property
+    def layout(self) -> FeatureLayout:
+        return self.sensor.layout
+
+    def visible(self, q: np.ndarray, margin: float = 20.0) -> bool:
+        """Whether the marker at ``q`` is in front of and inside every camera, ``margin`` px in."""
+        X = self.sensor.point(q)
+        for cam in self.sensor.cameras:
+            (u, v), depth = cam.project(X)
+            if depth <= 0.1 or not (
+                margin <= u <= cam.width - 1 - margin and margin <= v <= cam.height - 1 - margin
+            ):
+                return False
+        return True
+
+    def sample_target(
+        self, rng: np.random.Generator, min_distance: float = 30.0, tries: int = 1000
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """A reachable goal: joints drawn in the scene ranges, projected, visible, off the start."""
+        start = self.sensor.true_features(self.arm.joint_positions())
+        for _ in range(tries):
+            q = self.scene.sample_joints(rng)
+            if not self.visible(q):
+                continue
+            y = self.sensor.true_features(q)
+            if self.layout.image_error(y - start) >= min_distance:
+                return q, y
+        raise RuntimeError(f"no visible target found in {tries} tries for scene {self.scene.name}")
+
+
 @dataclass
-class GeometricWorld:
+class GeometricWorld(SimWorld):
     """A scene's arm, cameras and point sensor on one simulation clock."""
 
     scene: ServoScene
@@ -257,32 +303,3 @@ class GeometricWorld:
             rng=rng,
         )
         return cls(scene, clock, arm, sensor)
-
-    @property
-    def layout(self) -> FeatureLayout:
-        return self.sensor.layout
-
-    def visible(self, q: np.ndarray, margin: float = 20.0) -> bool:
-        """Whether the marker at ``q`` is in front of and inside every camera, ``margin`` px in."""
-        X = self.sensor.point(q)
-        for cam in self.sensor.cameras:
-            (u, v), depth = cam.project(X)
-            if depth <= 0.1 or not (
-                margin <= u <= cam.width - 1 - margin and margin <= v <= cam.height - 1 - margin
-            ):
-                return False
-        return True
-
-    def sample_target(
-        self, rng: np.random.Generator, min_distance: float = 30.0, tries: int = 1000
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """A reachable goal: joints drawn in the scene ranges, projected, visible, off the start."""
-        start = self.sensor.true_features(self.arm.joint_positions())
-        for _ in range(tries):
-            q = self.scene.sample_joints(rng)
-            if not self.visible(q):
-                continue
-            y = self.sensor.true_features(q)
-            if self.layout.image_error(y - start) >= min_distance:
-                return q, y
-        raise RuntimeError(f"no visible target found in {tries} tries for scene {self.scene.name}")

@@ -1,7 +1,8 @@
 """A libbarrett-like joint controller acting on the MuJoCo model through joint torques (500 Hz).
 
-Every tick the torque is the active controller's output plus gravity compensation computed from
-the model, clipped to the torque limits:
+Every tick the torque is the active controller's output, clipped to the reference's torque
+limits (libbarrett's ``control_signal_limit``), plus gravity compensation computed from the
+model, clipped to the motors' peak torque (the model's actuator range):
 
 - *position*: joint PID on the set-point (``move_to`` trapezoid, then hold);
 - *velocity*: joint velocity PID followed by a first-order low-pass filter (libbarrett's
@@ -89,7 +90,8 @@ class WamController:
         self._fb_gain = _low_pass_gain(FEEDBACK_CUTOFF, self.dt)
         self.gravity = GravityModel(model)
         self.limit_interventions = 0
-        self.torque = np.zeros(self.dof)
+        self.peak_torque = model.actuator_ctrlrange[:, 1].copy()
+        self.control = np.zeros(self.dof)  # this tick's controller torque, before gravity
         self.hold()
 
     # --- references -----------------------------------------------------------------------
@@ -152,7 +154,7 @@ class WamController:
     # --- the 500 Hz loop ------------------------------------------------------------------
 
     def update(self) -> np.ndarray:
-        """Compute this tick's torques, write them to ``data.ctrl`` and return them."""
+        """Compute this tick's joint torques, write them to ``data.ctrl`` and return them."""
         d = self.data
         q = d.qpos.copy()
         self._qd_f += self._fb_gain * (d.qvel - self._qd_f)
@@ -167,9 +169,9 @@ class WamController:
             self._q_ref[mask] = q[mask]  # bumpless switch back to hold
             self._integral[mask] = 0.0
             tau = np.where(mask, self._velocity_pid(q), tau)
-        tau = np.clip(tau + self.gravity(q), -self.torque_limits, self.torque_limits)
+        self.control = np.clip(tau, -self.torque_limits, self.torque_limits)
+        tau = np.clip(self.control + self.gravity(q), -self.peak_torque, self.peak_torque)
         d.ctrl[:] = tau
-        self.torque = tau
         return tau
 
     def _advance_trajectory(self) -> None:

@@ -35,14 +35,17 @@ class JointDynamics:
     values are raised to 0.02 so that libbarrett's wrist velocity gains (kp = 3 behind a 10-30
     rad/s low-pass) are stable. ``damping`` is viscous friction (N m s/rad), ``frictionloss``
     Coulomb friction (N m), both small enough for the P-only velocity loop to track within 5 %.
+    ``peak_torque`` (N m) bounds what a joint's motors deliver: the controllers' output limits
+    of the reference (libbarrett's ``control_signal_limit``) plus the largest gravity torque.
     """
 
     armature: tuple[float, ...] = (0.18, 0.16, 0.06, 0.03, 0.02, 0.02, 0.002)
     damping: tuple[float, ...] = (0.3, 0.3, 0.2, 0.2, 0.05, 0.05, 0.01)
     frictionloss: tuple[float, ...] = (0.1, 0.1, 0.05, 0.05, 0.01, 0.01, 0.005)
+    peak_torque: tuple[float, ...] = (50.0, 50.0, 25.0, 25.0, 8.0, 8.0, 8.0)
 
     def check(self, dof: int) -> None:
-        for name in ("armature", "damping", "frictionloss"):
+        for name in ("armature", "damping", "frictionloss", "peak_torque"):
             values = np.asarray(getattr(self, name), float)
             if values.ndim != 1 or values.size < dof:
                 raise ParameterError(name, values, f"at least {dof} values")
@@ -250,7 +253,7 @@ def _add_props(world: ET.Element) -> None:
                 material="flange",
             )
     target = ET.SubElement(world, "body", name="target", mocap="true", pos="0.85 0 0.2")
-    ET.SubElement(target, "geom", name="target", type="sphere", size="0.015", material="target")
+    ET.SubElement(target, "geom", name="target", type="sphere", size="0.02", material="target")
 
 
 def _camera_attributes(camera: PinholeCamera) -> dict[str, str]:
@@ -364,11 +367,9 @@ def mjcf(
         ET.SubElement(world, "camera", name=name, **_camera_attributes(camera))
     _add_robot(world, robot, dynamics, marker, hand)
     actuator = ET.SubElement(root, "actuator")
-    limits = robot.position_gains.torque_limits if robot.position_gains else ()
     for i, name in enumerate(robot.names):
-        motor = ET.SubElement(actuator, "motor", name=name, joint=name)
-        if limits:
-            motor.set("ctrlrange", _fmt([-limits[i], limits[i]]))
+        peak = dynamics.peak_torque[i]
+        ET.SubElement(actuator, "motor", name=name, joint=name, ctrlrange=_fmt([-peak, peak]))
     return ET.tostring(root, encoding="unicode")
 
 

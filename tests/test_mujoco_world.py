@@ -1,0 +1,127 @@
+"""The MuJoCo world behind the protocols: Arm, privileged point sensor, clocks, servo, bad input."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from uvs.control.servo import ServoConfig
+from uvs.errors import ParameterError
+from uvs.experiments.episode import EpisodeSpec, run_episode
+from uvs.experiments.tables import run_experiment
+from uvs.protocols import Arm, FeatureSource
+from uvs.sim.mujoco.world import MujocoWorld
+from uvs.sim.scenes import scene
+
+
+def _world(**kw) -> MujocoWorld:
+    return MujocoWorld.build(scene("3dof"), pixel_noise=0.0, depth_noise=0.0, **kw)
+
+
+def test_the_world_implements_the_protocols():
+    w = _world(depth=True)
+    assert isinstance(w.arm, Arm) and isinstance(w.sensor, FeatureSource)
+    assert w.arm.dof == 3 and w.arm.active_joints == (0, 1, 3)
+    assert w.arm.joint_names == ("J1", "J2", "J4")
+    np.testing.assert_allclose(w.arm.joint_positions(), scene("3dof").start_active(), atol=1e-9)
+    assert w.layout.size == 6
+
+
+def test_privileged_sensor_sees_the_model_point():
+    w = _world(depth=True)
+    w.arm.move_to(w.arm.joint_positions() + np.array([0.2, 0.1, -0.2]))
+    w.clock.sleep(0.5)
+    q = w.arm.joint_positions()
+    np.testing.assert_allclose(w.sensor.measure(), w.sensor.true_features(q), atol=0.05)
+    # the true Jacobian matches finite differences of the model's features
+    h = 1e-6
+    J = np.column_stack(
+        [
+            (w.sensor.true_features(q + h * e) - w.sensor.true_features(q - h * e)) / (2 * h)
+            for e in np.eye(3)
+        ]
+    )
+    np.testing.assert_allclose(w.sensor.true_jacobian(q), J, rtol=1e-5, atol=1e-6)
+
+
+def test_sensor_latency_delays_the_measurement():
+    w = _world(latency=0.1)
+    before = w.sensor.measure()
+    w.arm.command_velocity(np.array([0.4, 0.0, 0.0]))
+    w.clock.sleep(0.05)
+    np.testing.assert_allclose(w.sensor.measure(), before, atol=1e-3)  # not seen yet
+    w.clock.sleep(0.2)
+    assert np.abs(w.sensor.measure() - before).max() > 1.0
+
+
+def test_realtime_clock_paces_to_wall_time_and_gives_the_same_results():
+    fast, paced = _world(), _world(realtime=True)
+    for w in (fast, paced):
+        w.arm.command_velocity(np.array([0.3, -0.2, 0.2]))
+    fast.clock.sleep(0.25)
+    start = time.perf_counter()
+    paced.clock.sleep(0.25)
+    assert time.perf_counter() - start >= 0.24  # never faster than the wall clock
+    np.testing.assert_array_equal(fast.arm.joint_positions(), paced.arm.joint_positions())
+
+
+def test_joint_limits_are_never_exceeded_whatever_is_commanded():
+    w = _world()
+    lower, upper = w.arm.limits.lower, w.arm.limits.upper
+    for qdot in (np.array([5.0, 5.0, 5.0]), np.array([-5.0, -5.0, -5.0])):
+        for _ in range(25):
+            w.arm.command_velocity(qdot)
+            w.clock.sleep(0.2)
+            q = w.arm.joint_positions()
+            assert np.all(q >= lower) and np.all(q <= upper)
+    assert w.arm.violations > 0
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda arm: arm.move_to(np.zeros(2)),
+        lambda arm: arm.move_to(np.array([0.0, np.nan, 1.0])),
+        lambda arm: arm.move_to(np.array([0.0, 0.0, 3.5])),
+        lambda arm: arm.command_velocity(np.zeros(4)),
+        lambda arm: arm.command_velocity(np.array([0.1, np.nan, 0.0])),
+    ],
+    ids=["short", "nan", "beyond-limit", "long-velocity", "nan-velocity"],
+)
+def test_bad_commands_raise_and_nothing_moves(call):
+    w = _world()
+    q0 = w.arm.joint_positions()
+    with pytest.raises(ParameterError):
+        call(w.arm)
+    w.clock.sleep(0.5)
+    np.testing.assert_allclose(w.arm.joint_positions(), q0, atol=1e-5)
+
+
+def test_unknown_names_are_refused():
+    with pytest.raises(ParameterError, match="scene"):
+        scene("9dof")
+    with pytest.raises(ParameterError, match="world"):
+        EpisodeSpec(world_name="gazebo").world(0)
+    with pytest.raises(ParameterError, match="world"):
+        run_experiment("cameras", 1, 0, world="gazebo")
+    with pytest.raises(ParameterError, match="cameras"):
+        MujocoWorld.build(scene("3dof"), cameras=3)
+    with pytest.raises(ParameterError, match="hand"):
+        MujocoWorld.build(scene("3dof"), hand="glove")
+
+
+def _success_rate(episodes: int, mode: str = "velocity") -> float:
+    spec = EpisodeSpec(world_name="mujoco", servo=ServoConfig(mode=mode))
+    return float(np.mean([run_episode(spec, seed)[0].success for seed in range(episodes)]))
+
+
+@pytest.mark.parametrize("mode", ["velocity", "position"])
+def test_3dof_servo_reaches_random_targets_on_the_mujoco_world(mode):
+    assert _success_rate(20, mode) >= 0.95
+
+
+@pytest.mark.slow
+def test_3dof_servo_reaches_95_percent_of_100_targets():
+    assert _success_rate(100) >= 0.95
