@@ -259,3 +259,57 @@ def test_no_master_is_a_clear_error_not_a_hang(tmp_path: Path) -> None:
     )
     assert done.returncode == 2
     assert "no ROS master" in done.stderr and time.monotonic() - start < 15
+
+
+def test_depth_and_camera_info_conversions() -> None:
+    from uvs.geometry import Intrinsics
+    from uvs.ros.camera_topics import (
+        camera_info,
+        depth_to_millimetres,
+        intrinsics_from_info,
+        millimetres_to_depth,
+    )
+
+    depth = np.array([[0.5, np.nan], [1.2345, 70.0]], np.float32)
+    mm = depth_to_millimetres(depth)
+    assert mm.dtype == np.uint16 and mm.tolist() == [[500, 0], [1234, 65535]]
+    back = millimetres_to_depth(mm)
+    assert np.isnan(back[0, 1]) and back[0, 0] == pytest.approx(0.5)
+    i = Intrinsics(610.0, 611.0, 320.5, 240.5, 640, 480)
+    assert intrinsics_from_info(camera_info(i, None, "cam")) == i
+
+
+def test_camera_topics_round_trip(client) -> None:  # noqa: ANN001
+    """A frame published in realsense2_camera's names comes back equal (depth to 1 mm)."""
+    from skimage import data
+
+    from uvs.geometry import Intrinsics
+    from uvs.protocols import Frame
+    from uvs.ros.camera_topics import CameraPublisher, RosCamera
+
+    rgb = np.ascontiguousarray(data.astronaut()[:480, :512])
+    depth = np.linspace(0.3, 3.0, rgb.shape[0] * rgb.shape[1], dtype=np.float32).reshape(
+        rgb.shape[:2]
+    )
+    depth[:10] = np.nan
+    frame = Frame(rgb, depth, 0.0, Intrinsics(600.0, 600.0, 255.5, 239.5, 512, 480))
+    publisher = CameraPublisher("/roundtrip")
+    stop = False
+
+    def pump() -> None:
+        while not stop:
+            publisher.publish(frame)
+            time.sleep(1 / 30)
+
+    import threading
+
+    thread = threading.Thread(target=pump, daemon=True)
+    thread.start()
+    try:
+        got = RosCamera("/roundtrip", timeout=10.0).read()
+    finally:
+        stop = True
+        thread.join()
+    assert np.array_equal(got.rgb, rgb) and got.intrinsics == frame.intrinsics
+    assert np.array_equal(np.isnan(got.depth), np.isnan(depth))
+    np.testing.assert_allclose(got.depth[10:], depth[10:], atol=0.0005 + 1e-6)

@@ -1,0 +1,158 @@
+"""RGB-D frames on ROS in realsense2_camera's names (``align_depth:=true``).
+
+``CameraPublisher`` puts frames of any :class:`uvs.protocols.Camera` on those topics (the
+simulated camera node); ``RosCamera`` is a Camera that reads them, so the real
+realsense2_camera node works too.
+Depth travels as 16UC1 millimetres (0 = no data) and is metres (NaN = no data) inside uvs.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+
+from uvs.geometry import Intrinsics
+from uvs.protocols import Frame
+from uvs.ros.env import import_ros
+
+COLOR = "color/image_raw"
+COLOR_INFO = "color/camera_info"
+DEPTH = "aligned_depth_to_color/image_raw"
+DEPTH_INFO = "aligned_depth_to_color/camera_info"
+
+
+class StaleFrames(RuntimeError):
+    """Camera frames stopped arriving."""
+
+
+def _image(array: np.ndarray, encoding: str, stamp, frame_id: str):  # noqa: ANN001, ANN202
+    from sensor_msgs.msg import Image
+
+    msg = Image(height=array.shape[0], width=array.shape[1], encoding=encoding, is_bigendian=0)
+    msg.header.stamp, msg.header.frame_id = stamp, frame_id
+    msg.step = array.strides[0]
+    msg.data = np.ascontiguousarray(array).tobytes()
+    return msg
+
+
+def camera_info(intrinsics: Intrinsics, stamp, frame_id: str):  # noqa: ANN001, ANN202
+    """sensor_msgs/CameraInfo of an undistorted pinhole camera."""
+    from sensor_msgs.msg import CameraInfo
+
+    i = intrinsics
+    msg = CameraInfo(height=i.height, width=i.width, distortion_model="plumb_bob")
+    msg.header.stamp, msg.header.frame_id = stamp, frame_id
+    msg.D = [0.0] * 5
+    msg.K = [i.fx, 0.0, i.cx, 0.0, i.fy, i.cy, 0.0, 0.0, 1.0]
+    msg.R = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+    msg.P = [i.fx, 0.0, i.cx, 0.0, 0.0, i.fy, i.cy, 0.0, 0.0, 0.0, 1.0, 0.0]
+    return msg
+
+
+def depth_to_millimetres(depth: np.ndarray) -> np.ndarray:
+    """Metres (NaN = none) to uint16 millimetres (0 = none), as realsense2_camera sends."""
+    mm = np.nan_to_num(depth * 1000.0, nan=0.0, posinf=0.0, neginf=0.0)
+    return np.clip(np.round(mm), 0, 65535).astype(np.uint16)
+
+
+def millimetres_to_depth(mm: np.ndarray) -> np.ndarray:
+    depth = mm.astype(np.float32) / np.float32(1000.0)
+    depth[mm == 0] = np.nan
+    return depth
+
+
+def intrinsics_from_info(msg) -> Intrinsics:  # noqa: ANN001
+    K = msg.K
+    return Intrinsics(K[0], K[4], K[2], K[5], msg.width, msg.height)
+
+
+class CameraPublisher:
+    """Publishes frames on ``namespace``/{color,aligned_depth_to_color}/{image_raw,camera_info}."""
+
+    def __init__(self, namespace: str = "/camera", frame_id: str = "camera"):
+        rospy = self._rospy = import_ros("rospy")
+        from sensor_msgs.msg import CameraInfo, Image
+
+        ns = namespace.rstrip("/")
+        self.frame_id = frame_id
+        self._color = rospy.Publisher(f"{ns}/{COLOR}", Image, queue_size=1)
+        self._color_info = rospy.Publisher(f"{ns}/{COLOR_INFO}", CameraInfo, queue_size=1)
+        self._depth = rospy.Publisher(f"{ns}/{DEPTH}", Image, queue_size=1)
+        self._depth_info = rospy.Publisher(f"{ns}/{DEPTH_INFO}", CameraInfo, queue_size=1)
+
+    def publish(self, frame: Frame) -> None:
+        stamp = self._rospy.Time.now()
+        info = camera_info(frame.intrinsics, stamp, self.frame_id)
+        self._color.publish(_image(frame.rgb, "rgb8", stamp, self.frame_id))
+        self._color_info.publish(info)
+        if frame.depth is not None:
+            mm = depth_to_millimetres(frame.depth)
+            self._depth.publish(_image(mm, "16UC1", stamp, self.frame_id))
+            self._depth_info.publish(info)
+
+
+class RosCamera:
+    """A Camera reading realsense2_camera's topics: colour, aligned depth and camera_info."""
+
+    def __init__(
+        self,
+        namespace: str = "/camera",
+        *,
+        depth: bool = True,
+        timeout: float = 5.0,
+        stale_after: float = 0.5,
+    ):
+        rospy = import_ros("rospy")
+        from sensor_msgs.msg import CameraInfo, Image
+
+        ns = namespace.rstrip("/")
+        self.stale_after = stale_after
+        self._lock = threading.Condition()
+        self._color = self._depth = self._info = None
+        rospy.Subscriber(f"{ns}/{COLOR}", Image, self._store("_color"), queue_size=1)
+        rospy.Subscriber(f"{ns}/{COLOR_INFO}", CameraInfo, self._store("_info"), queue_size=1)
+        if depth:
+            rospy.Subscriber(f"{ns}/{DEPTH}", Image, self._store("_depth"), queue_size=1)
+        self._want_depth = depth
+        deadline = time.monotonic() + timeout
+        with self._lock:
+            while not self._ready():
+                if not self._lock.wait(timeout=max(0.0, deadline - time.monotonic())):
+                    raise StaleFrames(f"no frames on {ns}/{COLOR} within {timeout} s")
+        self.intrinsics = intrinsics_from_info(self._info[1])
+
+    def _store(self, slot: str):  # noqa: ANN202
+        def callback(msg) -> None:  # noqa: ANN001
+            with self._lock:
+                setattr(self, slot, (time.monotonic(), msg))
+                self._lock.notify_all()
+
+        return callback
+
+    def _ready(self) -> bool:
+        return all(x is not None for x in (self._color, self._info)) and (
+            self._depth is not None or not self._want_depth
+        )
+
+    def read(self) -> Frame:
+        with self._lock:
+            (arrived, color), depth = self._color, self._depth
+        age = time.monotonic() - arrived
+        if age > self.stale_after:
+            raise StaleFrames(f"the newest colour frame is {age:.2f} s old")
+        rgb = np.frombuffer(color.data, np.uint8).reshape(color.height, color.width, 3)
+        if color.encoding == "bgr8":
+            rgb = rgb[..., ::-1]
+        metres = None
+        if depth is not None:
+            d = depth[1]
+            mm = np.frombuffer(d.data, np.uint16).reshape(d.height, d.width)
+            metres = millimetres_to_depth(mm)
+        return Frame(
+            rgb=rgb.copy(),
+            depth=metres,
+            stamp=color.header.stamp.to_sec(),
+            intrinsics=self.intrinsics,
+        )
