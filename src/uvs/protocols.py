@@ -54,9 +54,16 @@ class Arm(Protocol):
     def stop(self) -> None: ...
 
 
+class FeatureLost(RuntimeError):
+    """A feature source cannot measure: a tracker lost its target or a camera stopped."""
+
+
 @runtime_checkable
 class FeatureSource(Protocol):
-    """Produces the feature vector ``y`` (stacked image coordinates, optionally depths)."""
+    """Produces the feature vector ``y`` (stacked image coordinates, optionally depths).
+
+    ``measure`` raises :class:`FeatureLost` when it cannot; the servo then stops the arm.
+    """
 
     size: int
 

@@ -21,7 +21,7 @@ from uvs.control.safety import clip_norm, clip_velocity, limit_step
 from uvs.control.solvers import solve
 from uvs.control.trajectory import convergence_target, waypoints
 from uvs.errors import ParameterError
-from uvs.protocols import Arm, FeatureSource
+from uvs.protocols import Arm, FeatureLost, FeatureSource
 
 log = logging.getLogger(__name__)
 
@@ -73,6 +73,10 @@ class ServoResult:
 JacobianModel = Callable[[np.ndarray], np.ndarray]
 
 
+class StopRequested(Exception):
+    """Raised by an observer or a clock callback to stop the servo now (e.g. the GUI's stop key)."""
+
+
 class Servo:
     """Drives an ``Arm`` until the features from ``source`` reach ``goal``.
 
@@ -95,7 +99,11 @@ class Servo:
         self.jacobian_model = jacobian_model
 
     def run(self, goal: np.ndarray, jacobian: np.ndarray | None) -> ServoResult:
-        """Servo to ``goal`` starting from the estimate ``jacobian`` (ignored with a model)."""
+        """Servo to ``goal`` starting from the estimate ``jacobian`` (ignored with a model).
+
+        Ends on success, the step budget, divergence, lost features or a stop request; the arm
+        is stopped in every case.
+        """
         cfg, layout = self.config, self.layout
         goal = layout.check_target(goal, "goal")
         q, y = self.arm.joint_positions(), self.source.measure()
@@ -109,77 +117,91 @@ class Servo:
             uniformity=cfg.bezier_uniformity,
             direction=self._up_direction() if cfg.bezier_turn > 0 else None,
         )
-        weights = self._row_weights()
-        index, phase = 1, "waypoint"
-        error, growing, reason, step = layout.image_error(goal - y), 0, "step budget", 0
+        index, phase, growing, steps = 1, "waypoint", 0, 0
+        error, reason = layout.image_error(goal - y), "step budget"
         try:
-            for step in range(1, cfg.max_steps + 1):
-                if self._reached(goal - y):
-                    step -= 1
-                    reason = "reached"
+            while not self._reached(goal - y):
+                if steps == cfg.max_steps:
                     break
                 at_goal = index >= len(path) - 1
                 if cfg.convergence_steps and at_goal and error < cfg.convergence_threshold:
                     phase = "convergence"
                 target = path[index] if phase == "waypoint" else convergence_target(y, goal)
-                if self.jacobian_model is not None:
-                    J = self.jacobian_model(q)
-                solution = solve(
-                    weights[:, None] * J,
-                    weights * (target - y),
-                    cfg.solver,
-                    rcond=cfg.rcond,
-                    damping=cfg.damping,
-                )
-                dq = limit_step(q, clip_norm(solution.dq, cfg.max_joint_step), self.arm.limits)
-                self._execute(q, dq)
-                q_new, y_new = self.arm.joint_positions(), self.source.measure()
-                updated = False
-                if self.jacobian_model is None and cfg.update_jacobian and phase == "waypoint":
-                    J, updated = broyden_update(J, q_new - q, y_new - y, cfg.alpha, cfg.epsilon)
-                q, y = q_new, y_new
-                new_error = layout.image_error(goal - y)
-                growing = growing + 1 if new_error > error else 0
-                error = new_error
-                self._notify(
-                    StepRecord(
-                        step=step,
-                        time=self.arm.clock.now(),
-                        phase=phase,
-                        mode=cfg.mode,
-                        waypoint_index=index,
-                        q=q,
-                        dq=dq,
-                        dq_requested=solution.dq,
-                        y=y,
-                        target=target,
-                        goal=goal,
-                        image_error=error,
-                        depth_error=layout.depth_error(goal - y),
-                        jacobian=J.copy(),
-                        condition=solution.condition,
-                        updated=updated,
-                    )
-                )
+                record = self._step(q, y, J, target, goal, phase, index, steps + 1)
+                steps, q, y, J = record.step, record.q, record.y, record.jacobian
+                growing = growing + 1 if record.image_error > error else 0
+                error = record.image_error
                 index = min(index + 1, len(path) - 1)
                 if growing >= cfg.divergence_steps:
                     reason = "diverged"
                     break
             else:
-                if self._reached(goal - y):
-                    reason = "reached"
+                reason = "reached"
+        except FeatureLost as exc:
+            reason = f"features lost: {exc}"
+        except StopRequested as exc:
+            reason = f"stopped: {exc}"
         finally:
             self.arm.stop()
         return ServoResult(
             success=reason == "reached",
             reason=reason,
-            steps=step,
+            steps=steps,
             final_image_error=layout.image_error(goal - y),
             final_depth_error=layout.depth_error(goal - y),
             jacobian=J,
             waypoints=path,
             start=path[0],
         )
+
+    def _step(
+        self,
+        q: np.ndarray,
+        y: np.ndarray,
+        J: np.ndarray,
+        target: np.ndarray,
+        goal: np.ndarray,
+        phase: str,
+        index: int,
+        step: int,
+    ) -> StepRecord:
+        """One sub-reach: solve, execute, measure, update J; reported to the observers."""
+        cfg, weights = self.config, self._row_weights()
+        if self.jacobian_model is not None:
+            J = self.jacobian_model(q)
+        solution = solve(
+            weights[:, None] * J,
+            weights * (target - y),
+            cfg.solver,
+            rcond=cfg.rcond,
+            damping=cfg.damping,
+        )
+        dq = limit_step(q, clip_norm(solution.dq, cfg.max_joint_step), self.arm.limits)
+        self._execute(q, dq)
+        q_new, y_new = self.arm.joint_positions(), self.source.measure()
+        updated = False
+        if self.jacobian_model is None and cfg.update_jacobian and phase == "waypoint":
+            J, updated = broyden_update(J, q_new - q, y_new - y, cfg.alpha, cfg.epsilon)
+        record = StepRecord(
+            step=step,
+            time=self.arm.clock.now(),
+            phase=phase,
+            mode=cfg.mode,
+            waypoint_index=index,
+            q=q_new,
+            dq=dq,
+            dq_requested=solution.dq,
+            y=y_new,
+            target=target,
+            goal=goal,
+            image_error=self.layout.image_error(goal - y_new),
+            depth_error=self.layout.depth_error(goal - y_new),
+            jacobian=J.copy(),
+            condition=solution.condition,
+            updated=updated,
+        )
+        self._notify(record)
+        return record
 
     def _jacobian(self, q: np.ndarray, jacobian: np.ndarray | None, size: int) -> np.ndarray:
         if self.jacobian_model is not None:
