@@ -52,22 +52,29 @@ class DepthModel:
     def apply(self, depth: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """The measured depth image (float32 m, NaN invalid) from the true one."""
         z = depth.astype(np.float32)
+        valid = (z >= self.min_range) & (z <= self.max_range)
+        if self.edge_jump:
+            valid &= ~self._edges(z)
         if self.noise:
-            z += rng.standard_normal(z.shape, dtype=np.float32) * np.float32(self.noise) * z * z
+            zv = z[valid]
+            z[valid] = zv + rng.standard_normal(zv.size, dtype=np.float32) * (
+                np.float32(self.noise) * zv * zv
+            )
         if self.unit:
             z = np.round(z / np.float32(self.unit)) * np.float32(self.unit)
-        invalid = (depth < self.min_range) | (depth > self.max_range)
-        if self.edge_jump:
-            jump = np.zeros(depth.shape, bool)
-            dv = np.abs(np.diff(depth, axis=0)) > self.edge_jump * depth[1:]
-            du = np.abs(np.diff(depth, axis=1)) > self.edge_jump * depth[:, 1:]
-            jump[1:] |= dv
-            jump[:-1] |= dv
-            jump[:, 1:] |= du
-            jump[:, :-1] |= du
-            invalid |= jump
-        z[invalid] = np.nan
+        z[~valid] = np.nan
         return z
+
+    def _edges(self, z: np.ndarray) -> np.ndarray:
+        """Pixels whose depth jumps by more than ``edge_jump`` x depth to a 4-neighbour."""
+        edges = np.zeros(z.shape, bool)
+        dv = np.abs(np.diff(z, axis=0)) > np.float32(self.edge_jump) * z[1:]
+        du = np.abs(np.diff(z, axis=1)) > np.float32(self.edge_jump) * z[:, 1:]
+        edges[1:] |= dv
+        edges[:-1] |= dv
+        edges[:, 1:] |= du
+        edges[:, :-1] |= du
+        return edges
 
 
 REALSENSE_DEPTH = DepthModel()
@@ -123,8 +130,8 @@ class OffscreenRenderer:
         buffer = np.empty((self.height, self.width), np.float32)
         mujoco.mjr_readPixels(rgb, buffer, self._rect, self._mjr)
         near, far = self._near, self._far  # reversed z: 1 at the near plane, 0 at the far one
-        depth = (near * far / (near + buffer.astype(np.float64) * (far - near))).astype(np.float32)
-        return np.flipud(rgb), np.flipud(depth)
+        depth = np.float32(near * far) / (np.float32(near) + buffer * np.float32(far - near))
+        return np.ascontiguousarray(rgb[::-1]), np.ascontiguousarray(depth[::-1])
 
     def close(self) -> None:
         """Free the GL resources (needed before exit with OSMesa)."""

@@ -343,7 +343,7 @@ def mjcf(
     ET.SubElement(option, "flag", contact="disable")
     visual = ET.SubElement(root, "visual")
     ET.SubElement(visual, "global", offwidth=str(size[0]), offheight=str(size[1]))
-    ET.SubElement(visual, "quality", shadowsize="0")
+    ET.SubElement(visual, "quality", shadowsize="0", offsamples="0")
     ET.SubElement(visual, "map", znear="0.01", zfar="20")
     ET.SubElement(root, "statistic", extent="2", center="0.5 0 0")
     default = ET.SubElement(root, "default")

@@ -1,0 +1,122 @@
+"""``uvs sim``: record the MuJoCo scene (the WAM reaching random targets) to PNG frames or MP4.
+
+Headless: frames are rendered offscreen (EGL or OSMesa). ``--out`` ending in ``.mp4`` writes a
+video, anything else a folder of PNGs; ``--depth`` puts the colour-mapped depth beside each view.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from uvs.errors import ParameterError, choice
+from uvs.protocols import Frame
+from uvs.sim.scenes import SCENES, scene
+
+CAMERAS = ("left", "right", "center", "all")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    parser = sub.add_parser("sim", help="record the simulated WAM scene (PNG frames or MP4)")
+    parser.add_argument("--scene", default="3dof", help=f"one of {', '.join(SCENES)}")
+    parser.add_argument("--camera", default="all", help=f"one of {', '.join(CAMERAS)}")
+    parser.add_argument("--frames", type=int, default=150, help="frames to record (30 per s)")
+    parser.add_argument("--out", type=Path, default=Path("runs/sim.mp4"), help=".mp4 or a folder")
+    parser.add_argument("--hand", default="ball", help="tracked object: ball or box")
+    parser.add_argument("--depth", action="store_true", help="show depth beside colour")
+    parser.add_argument("--seed", type=int, default=0, help="targets and sensor noise")
+    parser.set_defaults(func=run)
+
+
+def depth_image(depth: np.ndarray, max_depth: float = 4.0) -> np.ndarray:
+    """Depth (m, NaN invalid) as an RGB colour map; invalid pixels black."""
+    valid = np.isfinite(depth)
+    scaled = np.zeros(depth.shape, np.uint8)
+    scaled[valid] = np.clip(255 * (1 - depth[valid] / max_depth), 0, 255).astype(np.uint8)
+    rgb = cv2.applyColorMap(scaled, cv2.COLORMAP_TURBO)[..., ::-1]
+    rgb[~valid] = 0
+    return rgb
+
+
+def compose(frames: list[Frame], depth: bool) -> np.ndarray:
+    """One RGB image: the views side by side, each with its depth below when asked."""
+    tiles = [
+        np.vstack([f.rgb, depth_image(f.depth)]) if depth and f.depth is not None else f.rgb
+        for f in frames
+    ]
+    return np.hstack(tiles)
+
+
+class FrameSink:
+    """Writes RGB images to an MP4 (``.mp4`` path) or numbered PNGs in a folder."""
+
+    def __init__(self, out: Path, fps: float):
+        self.out, self.fps, self.count = out, fps, 0
+        self._video: cv2.VideoWriter | None = None
+        if out.suffix.lower() != ".mp4":
+            out.mkdir(parents=True, exist_ok=True)
+
+    def write(self, image: np.ndarray) -> None:
+        bgr = np.ascontiguousarray(image[..., ::-1])
+        if self.out.suffix.lower() == ".mp4":
+            if self._video is None:
+                self.out.parent.mkdir(parents=True, exist_ok=True)
+                size = (bgr.shape[1], bgr.shape[0])
+                self._video = cv2.VideoWriter(
+                    str(self.out), cv2.VideoWriter_fourcc(*"mp4v"), self.fps, size
+                )
+                if not self._video.isOpened():
+                    raise ParameterError("out", str(self.out), "a writable .mp4 path")
+            self._video.write(bgr)
+        else:
+            cv2.imwrite(str(self.out / f"frame_{self.count:05d}.png"), bgr)
+        self.count += 1
+
+    def close(self) -> None:
+        if self._video is not None:
+            self._video.release()
+
+
+def record(args: argparse.Namespace) -> tuple[int, tuple[int, ...]]:
+    """Record ``args.frames`` frames of the arm reaching random targets; (frames, image shape)."""
+    from uvs.sim.mujoco.world import MujocoWorld
+
+    if args.frames < 1:
+        raise ParameterError("frames", args.frames, "an integer >= 1")
+    which = choice("camera", args.camera, CAMERAS)
+    rng = np.random.default_rng([args.seed, 0])  # targets; the world's noise has its own
+    world = MujocoWorld.build(
+        scene(args.scene),
+        depth=args.depth,
+        hand=args.hand,
+        rng=np.random.default_rng([args.seed, 1]),
+    )
+    names = world.camera_names if which == "all" else (which,)
+    cameras = [world.camera(name) for name in names]
+    sink = FrameSink(args.out, cameras[0].rate)
+    shape: tuple[int, ...] = ()
+    try:
+        for _ in range(args.frames):
+            if not world.arm.controller.moving:
+                q, _ = world.sample_target(rng)
+                world.show_target(world.sensor.point(q))
+                world.arm.move_to(q, blocking=False)
+            world.clock.sleep(1.0 / cameras[0].rate)
+            image = compose([camera.read() for camera in cameras], args.depth)
+            sink.write(image)
+            shape = image.shape
+    finally:
+        sink.close()
+        world.close()
+    return sink.count, shape
+
+
+def run(args: argparse.Namespace) -> int:
+    count, shape = record(args)
+    print(
+        f"uvs sim: wrote {count} frames ({shape[1]}x{shape[0]}) of scene {args.scene} to {args.out}"
+    )
+    return 0

@@ -1,0 +1,52 @@
+"""``uvs sim`` (registered here the way uvs.cli.main registers every subcommand)."""
+
+from __future__ import annotations
+
+import argparse
+
+import cv2
+import pytest
+
+from uvs.cli import sim
+from uvs.errors import ParameterError
+from uvs.sim.mujoco._gl import render_problem
+
+pytestmark = pytest.mark.skipif(bool(render_problem()), reason=str(render_problem()))
+
+
+def _run(*argv: str) -> int:
+    parser = argparse.ArgumentParser()
+    sim.register(parser.add_subparsers())
+    args = parser.parse_args(["sim", *argv])
+    return args.func(args)
+
+
+def test_records_png_frames(tmp_path, capsys):
+    assert _run("--frames", "3", "--camera", "left", "--out", str(tmp_path / "png")) == 0
+    files = sorted((tmp_path / "png").glob("frame_*.png"))
+    assert len(files) == 3
+    assert cv2.imread(str(files[0])).shape == (480, 640, 3)
+    assert "wrote 3 frames" in capsys.readouterr().out
+
+
+def test_records_an_mp4_of_every_camera_with_depth(tmp_path):
+    out = tmp_path / "scene.mp4"
+    assert _run("--frames", "4", "--depth", "--hand", "box", "--out", str(out)) == 0
+    video = cv2.VideoCapture(str(out))
+    ok, image = video.read()
+    assert ok and image.shape == (960, 3 * 640, 3)
+    assert int(video.get(cv2.CAP_PROP_FRAME_COUNT)) == 4
+
+
+@pytest.mark.parametrize(
+    "argv, name",
+    [
+        (("--frames", "0"), "frames"),
+        (("--scene", "9dof"), "scene"),
+        (("--camera", "top"), "camera"),
+        (("--hand", "glove"), "hand"),
+    ],
+)
+def test_bad_input_names_the_parameter(tmp_path, argv, name):
+    with pytest.raises(ParameterError, match=name):
+        _run(*argv, "--out", str(tmp_path / "x"))
