@@ -75,3 +75,12 @@ def test_bad_model_parameters():
         build_model(wam7(), dynamics=JointDynamics(damping=(0.1, -1.0, 0, 0, 0, 0, 0)))
     with pytest.raises(ParameterError, match="armature"):
         build_model(wam7(), dynamics=JointDynamics(armature=(0.1,)))
+
+
+def test_gl_backend_is_chosen_only_when_unset(monkeypatch):
+    from uvs.sim.mujoco._gl import select_backend
+
+    monkeypatch.setenv("MUJOCO_GL", "osmesa")
+    assert select_backend() == "osmesa"
+    monkeypatch.delenv("MUJOCO_GL")
+    assert select_backend() in ("egl", "osmesa")  # what scripts/debian-packages.txt installs

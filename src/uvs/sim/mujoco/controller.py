@@ -32,6 +32,11 @@ FEEDBACK_CUTOFF = 180.0
 Mode = Literal["idle", "position", "velocity"]
 
 
+def _clip(x: np.ndarray, limit: np.ndarray) -> np.ndarray:
+    """``x`` clipped to ``[-limit, limit]`` (cheaper than ``np.clip`` on small vectors)."""
+    return np.minimum(np.maximum(x, -limit), limit)
+
+
 def _low_pass_gain(cutoff: np.ndarray | float, dt: float) -> np.ndarray:
     return 1.0 - np.exp(-np.asarray(cutoff, float) * dt)
 
@@ -79,6 +84,7 @@ class WamController:
         self.kp, self.ki, self.kd = (np.asarray(g, float) for g in (pg.kp, pg.ki, pg.kd))
         self.kvp, self.kvi, self.kvd = (np.asarray(g, float) for g in (vg.kp, vg.ki, vg.kd))
         self.torque_limits = np.asarray(pg.torque_limits, float)
+        self._integral_limit = self.torque_limits / np.maximum(self.ki, 1e-12)  # anti-windup
         self.lower, self.upper = np.asarray(robot.lower, float), np.asarray(robot.upper, float)
         self.speed_limits = np.asarray(robot.velocity_limits, float)
         self.move_speed = positive("move_speed", move_speed)
@@ -148,7 +154,7 @@ class WamController:
                 self.hold()
             self._velocity_mask = mask
             self._mode = "velocity"
-        self._v_ref = np.where(mask, np.clip(qdot, -self.speed_limits, self.speed_limits), 0.0)
+        self._v_ref = np.where(mask, _clip(qdot, self.speed_limits), 0.0)
         self._last_command = self.data.time
 
     # --- the 500 Hz loop ------------------------------------------------------------------
@@ -169,8 +175,8 @@ class WamController:
             self._q_ref[mask] = q[mask]  # bumpless switch back to hold
             self._integral[mask] = 0.0
             tau = np.where(mask, self._velocity_pid(q), tau)
-        self.control = np.clip(tau, -self.torque_limits, self.torque_limits)
-        tau = np.clip(self.control + self.gravity(q), -self.peak_torque, self.peak_torque)
+        self.control = _clip(tau, self.torque_limits)
+        tau = _clip(self.control + self.gravity(q), self.peak_torque)
         d.ctrl[:] = tau
         return tau
 
@@ -184,8 +190,7 @@ class WamController:
 
     def _position_pid(self, q: np.ndarray) -> np.ndarray:
         e = self._q_ref - q
-        limit = self.torque_limits / np.maximum(self.ki, 1e-12)
-        self._integral = np.clip(self._integral + e * self.dt, -limit, limit)
+        self._integral = _clip(self._integral + e * self.dt, self._integral_limit)
         return self.kp * e + self.ki * self._integral + self.kd * (self._qd_ref - self._qd_f)
 
     def _velocity_pid(self, q: np.ndarray) -> np.ndarray:
@@ -199,12 +204,11 @@ class WamController:
 
     def _braked(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """``v`` slowed so every joint can stop ``limit_margin`` inside its limits."""
-        room_up = np.maximum(self.upper - self.limit_margin - q, 0.0)
-        room_down = np.maximum(q - self.lower - self.limit_margin, 0.0)
-        braked = np.clip(
-            v, -np.sqrt(2 * self.brake_accel * room_down), np.sqrt(2 * self.brake_accel * room_up)
-        )
-        if np.any(np.abs(braked - v) > 1e-9):
+        two_a = 2 * self.brake_accel
+        up = np.sqrt(two_a * np.maximum(self.upper - self.limit_margin - q, 0.0))
+        down = np.sqrt(two_a * np.maximum(q - self.lower - self.limit_margin, 0.0))
+        braked = np.minimum(np.maximum(v, -down), up)
+        if (braked != v).any():
             self.limit_interventions += 1
         return braked
 
