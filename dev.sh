@@ -47,7 +47,7 @@ ensure_venv() {
     local stamp="$VENV/.installed-$(cat pyproject.toml scripts/debian-packages.txt | sha1sum | cut -c1-12)"
     if [ ! -f "$stamp" ]; then
         "$VENV/bin/python" -m pip install -q --upgrade pip
-        "$VENV/bin/python" -m pip install -q -e ".[dev,sim]"
+        "$VENV/bin/python" -m pip install -q -e ".[dev,sim,dynamics]"
         rm -f "$VENV"/.installed-* && touch "$stamp"
     fi
 }
