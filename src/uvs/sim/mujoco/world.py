@@ -77,8 +77,9 @@ class MujocoArm:
     def joint_positions(self) -> np.ndarray:
         return self.data.qpos[list(self.active_joints)].copy()
 
-    def joint_velocities(self) -> np.ndarray:
-        return self.data.qvel[list(self.active_joints)].copy()
+    def position_at(self, t: float) -> np.ndarray:
+        """Active joint positions at an earlier time ``t`` (as ``SimArm.position_at``)."""
+        return self.subset.reduce(self.configuration_at(t))
 
     def configuration_at(self, t: float) -> np.ndarray:
         """All joint positions at an earlier time ``t`` (for sensor latency), interpolated."""
