@@ -1,0 +1,465 @@
+"""Overlays (pure drawing) and the task GUI driven for real under Xvfb with xdotool."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import threading
+import time
+from collections.abc import Callable, Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
+
+import cv2
+import numpy as np
+import pytest
+
+from uvs.control.features import FeatureLayout
+from uvs.control.jacobian import explore_jacobian
+from uvs.control.records import StepRecord
+from uvs.control.servo import Servo, ServoConfig, StopRequested
+from uvs.control.trajectory import waypoints
+from uvs.interface.gui import PANEL_HEIGHT, QuitRequested, TaskGUI, corners_problem
+from uvs.interface.overlay import (
+    BANNER_COLOR,
+    OverlayView,
+    draw_overlay,
+    status_lines,
+    view_from,
+    waypoint_colors,
+)
+from uvs.protocols import Frame, TrackState
+from uvs.sim.mujoco._gl import render_problem
+from uvs.sim.mujoco.world import MujocoWorld
+from uvs.sim.scenes import scene
+
+W, H = 640, 480
+TIMEOUT = 30.0  # s for anything the GUI or X server has to do; generous on purpose
+WAYPOINTS_UV = np.array([[100.0, 300.0], [200.0, 260.0], [300.0, 240.0], [420.0, 250.0]])
+DEPTHS = np.array([0.9, 0.8, 0.7, 0.6])
+
+
+def black() -> np.ndarray:
+    return np.zeros((H, W, 3), np.uint8)
+
+
+def luminance(rgb: np.ndarray) -> np.ndarray:
+    return np.asarray(rgb, float) @ np.array([0.2126, 0.7152, 0.0722])
+
+
+def at(img: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    u, v = np.round(uv).astype(int)
+    return img[v, u]
+
+
+# -- overlay ---------------------------------------------------------------------------------
+
+
+def test_waypoints_take_their_depth_colour_nearer_is_lighter():
+    view = OverlayView(waypoints_uv=WAYPOINTS_UV, waypoint_depths=DEPTHS)
+    img = draw_overlay(black(), view)
+    colours = np.array([at(img, uv) for uv in WAYPOINTS_UV])
+    np.testing.assert_array_equal(colours, waypoint_colors(view))
+    assert np.all(np.diff(luminance(colours)) > 0)  # depths fall along the path: lighter
+
+
+def test_without_depth_waypoints_are_coloured_by_index():
+    view = OverlayView(waypoints_uv=WAYPOINTS_UV)
+    img = draw_overlay(black(), view)
+    colours = np.array([at(img, uv) for uv in WAYPOINTS_UV])
+    np.testing.assert_array_equal(colours, waypoint_colors(view))
+    assert len({tuple(c) for c in colours}) == len(WAYPOINTS_UV)
+
+
+def test_the_active_waypoint_is_ringed_and_the_legend_is_drawn():
+    plain = draw_overlay(black(), OverlayView(waypoints_uv=WAYPOINTS_UV, waypoint_depths=DEPTHS))
+    active = draw_overlay(
+        black(), OverlayView(waypoints_uv=WAYPOINTS_UV, waypoint_depths=DEPTHS, active=2)
+    )
+    ring = at(active, WAYPOINTS_UV[2] + [0, -9])
+    assert ring.min() > 200 and at(plain, WAYPOINTS_UV[2] + [0, -9]).max() == 0
+    legend = plain[10:110, W - 82 : W - 70]
+    assert luminance(legend[2, 5]) > luminance(legend[-3, 5])  # nearest (lightest) on top
+
+
+def test_the_banner_appears_only_when_warned():
+    quiet = draw_overlay(black(), OverlayView())
+    warned = draw_overlay(black(), OverlayView(warnings=("TRACKER LOST",)))
+    assert quiet.max() == 0
+    np.testing.assert_array_equal(warned[H - 3, 2], BANNER_COLOR)
+    np.testing.assert_array_equal(warned[H // 2, W // 2], 0)
+
+
+def test_points_outside_the_image_or_not_finite_do_not_crash():
+    wild = np.array([[-1e12, 5.0], [1e12, 1e12], [np.nan, 3.0], [np.inf, -np.inf], [700, -40]])
+    view = OverlayView(
+        corners=wild[:4],
+        center=wild[2],
+        target_uv=wild[1],
+        waypoints_uv=wild,
+        waypoint_depths=np.arange(5.0),
+        active=4,
+        warnings=("x" * 400,),
+    )
+    assert draw_overlay(black(), view).shape == (H, W, 3)
+    assert draw_overlay(np.zeros((3, 2, 3), np.uint8), view).shape == (3, 2, 3)
+
+
+def _record(condition: float) -> StepRecord:
+    y = np.array([300.0, 240.0, 0.7])
+    return StepRecord(
+        step=7, time=1.0, phase="waypoint", mode="velocity", waypoint_index=2,
+        q=np.zeros(3), dq=np.zeros(3), dq_requested=np.zeros(3), y=y, target=y,
+        goal=np.array([420.0, 250.0, 0.6]), image_error=120.4, depth_error=0.1,
+        jacobian=np.eye(3), condition=condition, updated=True,
+    )  # fmt: skip
+
+
+def test_view_from_a_record_maps_layout_and_warns_on_loss_and_conditioning():
+    layout = FeatureLayout.points([(W, H)], 1, depth=True)
+    path = np.column_stack([WAYPOINTS_UV, DEPTHS])
+    lost = TrackState(np.zeros((1, 2)), np.array([5.0, 6.0]), ok=False, score=0.1)
+    view = view_from(_record(1e6), layout, 0, lost, path)
+    np.testing.assert_array_equal(view.waypoints_uv, WAYPOINTS_UV)
+    np.testing.assert_array_equal(view.waypoint_depths, DEPTHS)
+    np.testing.assert_array_equal(view.target_uv, [420.0, 250.0])
+    assert (view.active, view.step) == (2, 7)
+    assert any("LOST" in w for w in view.warnings)
+    assert any("CONDITIONED" in w for w in view.warnings)
+    lines = ["step 7  waypoint", "image error 120.4 px", "depth error 100.0 mm"]
+    assert status_lines(view) == lines
+    fine = TrackState(np.zeros((1, 2)), np.array([5.0, 6.0]), ok=True, score=0.9)
+    assert view_from(_record(10.0), layout, 0, fine, path).warnings == ()
+    before = view_from(None, layout, 0, None, path)
+    assert before.step is None and before.active is None
+    np.testing.assert_array_equal(before.target_uv, WAYPOINTS_UV[-1])
+
+
+@pytest.mark.parametrize(
+    "corners",
+    [
+        [[10, 10], [100, 10], [200, 10], [10, 100]],  # three collinear
+        [[10, 10], [100, 100], [100, 10], [10, 100]],  # crossing (bow tie)
+        [[10, 10], [10, 10], [100, 100], [10, 100]],  # repeated
+    ],
+)
+def test_degenerate_corners_are_refused(corners):
+    assert "degenerate" in corners_problem(np.array(corners, float), W, H)
+
+
+def test_good_corners_are_accepted():
+    assert corners_problem(np.array([[10, 10], [100, 12], [98, 90], [12, 95]], float), W, H) is None
+
+
+# -- the window under Xvfb -------------------------------------------------------------------
+
+
+needs_x = pytest.mark.skipif(
+    shutil.which("xdotool") is None or shutil.which("import") is None,
+    reason="xdotool and imagemagick (import) are needed to drive and photograph the window",
+)
+needs_render = pytest.mark.skipif(bool(render_problem()), reason=str(render_problem()))
+
+
+class Xdo:
+    """Drives the X server like a user: finds the window, presses keys, clicks in it."""
+
+    def __init__(self, display: str, window: str):
+        self.env = {"DISPLAY": display, "PATH": "/usr/bin:/bin"}
+        self.name = window
+        self._id: str | None = None
+
+    def _run(self, *args: str) -> str:
+        out = subprocess.run(
+            ["xdotool", *args], env=self.env, capture_output=True, text=True, timeout=TIMEOUT
+        )
+        return out.stdout
+
+    @property
+    def id(self) -> str:
+        """The window's id, waiting until it is mapped."""
+        if self._id is None:
+            ids = wait_for(lambda: self._run("search", "--onlyvisible", "--name", self.name))
+            self._id = ids.split()[0]
+            self._run("windowfocus", "--sync", self._id)
+        return self._id
+
+    def key(self, name: str) -> None:
+        self._run("windowfocus", "--sync", self.id)
+        self._run("key", name)
+
+    def click(self, u: float, v: float) -> None:
+        """Left click at pixel (u, v) of the window's contents."""
+        self._run("mousemove", "--window", self.id, str(round(u)), str(round(v)), "click", "1")
+
+    def origin(self) -> np.ndarray:
+        geometry = dict(
+            line.split("=") for line in self._run("getwindowgeometry", "--shell", self.id).split()
+        )
+        return np.array([int(geometry["X"]), int(geometry["Y"])])
+
+    def screenshot(self) -> np.ndarray:
+        """The whole screen, RGB."""
+        png = subprocess.run(
+            ["import", "-window", "root", "png:-"], env=self.env, capture_output=True,
+            timeout=TIMEOUT, check=True,
+        ).stdout  # fmt: skip
+        return cv2.imdecode(np.frombuffer(png, np.uint8), cv2.IMREAD_COLOR)[..., ::-1]
+
+
+def wait_for(condition: Callable[[], object], timeout: float = TIMEOUT) -> object:
+    """Poll ``condition`` until it is truthy; fail after ``timeout`` seconds."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        value = condition()
+        if value:
+            return value
+        time.sleep(0.02)
+    raise TimeoutError(f"gave up waiting after {timeout:g} s")
+
+
+class DeadlineCamera:
+    """A camera that fails after ``TIMEOUT`` or once ``abort`` is set, so no test hangs."""
+
+    def __init__(self, camera, abort: threading.Event):
+        self.camera, self.intrinsics, self.abort = camera, camera.intrinsics, abort
+        self.deadline = time.monotonic() + 2 * TIMEOUT
+
+    def read(self) -> Frame:
+        if self.abort.is_set() or time.monotonic() > self.deadline:
+            raise TimeoutError("the GUI test driver gave up")
+        return self.camera.read()
+
+
+@pytest.fixture
+def x_env(xvfb_display, monkeypatch) -> str:
+    monkeypatch.setenv("DISPLAY", xvfb_display)
+    monkeypatch.setenv("QT_QPA_PLATFORM", "xcb")
+    return xvfb_display
+
+
+@pytest.fixture(scope="module")
+def world() -> Iterator[MujocoWorld]:
+    if render_problem():
+        pytest.skip(render_problem())
+    w = MujocoWorld.build(scene("3dof"), cameras=1, depth=True, hand="box")
+    yield w
+    w.close()
+
+
+def drive(script: Callable[[], None], abort: threading.Event) -> Future:
+    """Run the user's actions in a thread while the GUI runs in this one."""
+
+    def guarded() -> None:
+        try:
+            script()
+        except BaseException:
+            abort.set()
+            raise
+
+    return ThreadPoolExecutor(1).submit(guarded)
+
+
+def marker_uv(world: MujocoWorld, q: np.ndarray | None = None) -> np.ndarray:
+    q = world.arm.joint_positions() if q is None else q
+    return world.sensor.true_features(q)[:2]
+
+
+@needs_x
+@needs_render
+def test_pick_a_point_and_a_target_by_clicking(x_env, world):
+    abort = threading.Event()
+    tool = marker_uv(world)
+    target = tool + np.array([-120.0, 60.0])
+    gui = TaskGUI(DeadlineCamera(world.camera("center"), abort), window="uvs pick test")
+    x = Xdo(x_env, gui.window)
+
+    def user() -> None:
+        x.key("Return")  # too early: refused, nothing returned
+        wait_for(lambda: "not ready" in gui.message)
+        x.key("p")
+        wait_for(lambda: gui.stage == "point")
+        x.click(tool[0], H + PANEL_HEIGHT / 2)  # on the help panel: outside the image
+        wait_for(lambda: "refused" in gui.message)
+        assert gui.stage == "point"
+        x.click(*tool)
+        wait_for(lambda: gui.stage == "target")
+        x.click(*target)
+        wait_for(lambda: gui.stage == "confirm")
+        x.key("Return")
+
+    done = drive(user, abort)
+    try:
+        selection = gui.pick()
+    finally:
+        gui.close()
+    done.result(timeout=TIMEOUT)
+    assert selection.task == "point-to-point"
+    assert selection.region.shape == (1, 2)
+    np.testing.assert_allclose(selection.region[0], tool, atol=2)
+    np.testing.assert_allclose(selection.target, target, atol=2)
+
+
+@needs_x
+@needs_render
+def test_four_corners_degenerate_then_good(x_env, world):
+    abort = threading.Event()
+    gui = TaskGUI(DeadlineCamera(world.camera("center"), abort), window="uvs corners test")
+    x = Xdo(x_env, gui.window)
+    c = marker_uv(world)
+    good = c + np.array([[-20.0, -20.0], [20.0, -20.0], [20.0, 20.0], [-20.0, 20.0]])
+    collinear = c + np.array([[-20.0, 0.0], [0.0, 0.0], [20.0, 0.0], [0.0, 20.0]])
+
+    def user() -> None:
+        x.key("c")
+        wait_for(lambda: gui.stage == "corners")
+        for corner in collinear:
+            x.click(*corner)
+        wait_for(lambda: "degenerate" in gui.message)
+        assert gui.stage == "corners"
+        for corner in good:
+            x.click(*corner)
+        wait_for(lambda: gui.stage == "target")
+        x.click(100, 100)
+        wait_for(lambda: gui.stage == "confirm")
+        x.key("g")
+
+    done = drive(user, abort)
+    try:
+        selection = gui.pick()
+    finally:
+        gui.close()
+    done.result(timeout=TIMEOUT)
+    np.testing.assert_allclose(selection.region, good, atol=2)
+    np.testing.assert_allclose(selection.target, [100, 100], atol=2)
+
+
+@needs_x
+@needs_render
+def test_q_while_picking_quits(x_env, world):
+    abort = threading.Event()
+    gui = TaskGUI(DeadlineCamera(world.camera("center"), abort), window="uvs quit test")
+    done = drive(lambda: Xdo(x_env, gui.window).key("q"), abort)
+    try:
+        with pytest.raises(QuitRequested, match="quit"):
+            gui.pick()
+    finally:
+        gui.close()
+    done.result(timeout=TIMEOUT)
+
+
+def _projected_path(world: MujocoWorld, n: int = 5) -> np.ndarray:
+    """(n, 3) features of the marker along a joint-space line to a reachable far target."""
+    q0 = world.arm.joint_positions()
+    q1, _ = world.sample_target(np.random.default_rng(5), min_distance=150.0)
+    return np.stack([world.sensor.true_features(q0 + t * (q1 - q0)) for t in np.linspace(0, 1, n)])
+
+
+@needs_x
+@needs_render
+def test_a_screenshot_shows_the_waypoints_where_they_project(x_env, world):
+    path = _projected_path(world)
+    view = view_from(None, world.sensor.layout, 0, None, path)
+    assert np.all(np.linalg.norm(np.diff(view.waypoints_uv, axis=0), axis=1) > 15)
+    gui = TaskGUI(world.camera("center"), window="uvs overlay test")
+    x = Xdo(x_env, gui.window)
+    frame = world.camera("center").read()
+    expected = waypoint_colors(view)
+    try:
+        gui.on_frame(frame, view)
+        origin = x.origin()
+
+        def shown() -> bool:
+            gui.on_frame(frame, view)
+            shot = x.screenshot()
+            colours = np.array([at(shot, origin + uv) for uv in view.waypoints_uv[:-1]])
+            return np.array_equal(colours, expected[:-1])  # the last one is under the target
+
+        wait_for(shown)
+    finally:
+        gui.close()
+    assert np.all(np.diff(luminance(expected)) != 0)
+    nearer = np.argsort(path[:, 2])
+    assert np.all(np.diff(luminance(expected[nearer])) < 0)  # nearer is lighter
+
+
+@needs_x
+@needs_render
+def test_run_keys_pause_resume_and_stop(x_env, world):
+    abort = threading.Event()
+    gui = TaskGUI(world.camera("center"), window="uvs keys test")
+    x = Xdo(x_env, gui.window)
+    frame = world.camera("center").read()
+    view = OverlayView(step=1, phase="waypoint", image_error=3.0)
+
+    def user() -> None:
+        x.key("space")
+        wait_for(lambda: gui.paused)
+        x.key("space")
+        wait_for(lambda: not gui.paused)
+        x.key("s")
+
+    done = drive(user, abort)
+    try:
+        with pytest.raises(StopRequested, match="stop key") as stopped:
+            wait_for(lambda: abort.is_set() or gui.on_frame(frame, view))
+    finally:
+        gui.close()
+    done.result(timeout=TIMEOUT)
+    assert not isinstance(stopped.value, QuitRequested)
+
+
+class PrivilegedView:
+    """Frames of ``camera`` with the true marker as the track state (no tracker needed)."""
+
+    def __init__(self, world: MujocoWorld, camera):
+        self.world, self.camera = world, camera
+        self.frames: list[Frame | None] = [None]
+        self.states: list[TrackState | None] = [None]
+
+    def poll(self, _dt: float) -> None:
+        uv = marker_uv(self.world)
+        self.frames[0] = self.camera.read()
+        self.states[0] = TrackState(uv[None], uv, ok=True, score=1.0)
+
+
+@pytest.mark.slow
+@needs_x
+@needs_render
+def test_pick_then_run_to_the_target_under_the_gui(x_env):
+    """The user clicks the tool and a target; the servo (privileged point) runs under the GUI."""
+    w = MujocoWorld.build(scene("3dof"), cameras=1, depth=True, hand="box")
+    q_goal, _ = w.sample_target(np.random.default_rng(3))
+    tool, goal = marker_uv(w), w.sensor.true_features(q_goal)
+    abort = threading.Event()
+    camera = DeadlineCamera(w.camera("center"), abort)
+    gui = TaskGUI(camera, window="uvs run test")
+    x = Xdo(x_env, gui.window)
+
+    def user() -> None:
+        x.key("p")
+        wait_for(lambda: gui.stage == "point")
+        x.click(*tool)
+        wait_for(lambda: gui.stage == "target")
+        x.click(*goal[:2])
+        wait_for(lambda: gui.stage == "confirm")
+        x.key("Return")
+
+    done = drive(user, abort)
+    try:
+        selection = gui.pick()
+        done.result(timeout=TIMEOUT)
+        layout = w.sensor.layout
+        J0 = explore_jacobian(w.arm, w.sensor)
+        config = ServoConfig(trajectory="line", waypoints=8, max_steps=60)
+        target = np.append(selection.target, goal[2])  # the picked pixel at the goal's depth
+        path = waypoints(config.trajectory, w.sensor.measure(), target, config.waypoints)
+        seen = PrivilegedView(w, camera)
+        w.clock.subscribe(seen.poll)
+        w.clock.subscribe(gui.watch(seen, layout, path))
+        result = Servo(w.arm, w.sensor, layout, config, observers=[gui]).run(target, J0)
+    finally:
+        gui.close()
+        w.close()
+    np.testing.assert_allclose(selection.region[0], tool, atol=2)
+    assert result.reason == "reached", result
+    assert gui.record is not None and gui.record.step == result.steps
