@@ -10,12 +10,12 @@ import argparse
 import logging
 import sys
 
-from uvs.cli import demo, experiment, ros
+from uvs.cli import demo, experiment, ros, sim, track
 from uvs.control.jacobian import DegenerateJacobianError
 from uvs.errors import ConfigError, ParameterError
 from uvs.ros.env import RosUnavailable
 
-COMMANDS = (demo, experiment, ros)
+COMMANDS = (demo, experiment, ros, sim, track)
 
 
 def build_parser() -> argparse.ArgumentParser:
