@@ -47,6 +47,9 @@ ensure_venv() {
     local stamp="$VENV/.installed-$(cat pyproject.toml scripts/debian-packages.txt | sha1sum | cut -c1-12)"
     if [ ! -f "$stamp" ]; then
         "$VENV/bin/python" -m pip install -q --upgrade pip
+        # OpenCV wheels share the cv2 folder: keep only the one pyproject.toml names
+        "$VENV/bin/python" -m pip uninstall -q -y opencv-python opencv-python-headless \
+            opencv-contrib-python-headless 2>/dev/null || true
         "$VENV/bin/python" -m pip install -q -e ".[dev,sim,dynamics]"
         rm -f "$VENV"/.installed-* && touch "$stamp"
     fi

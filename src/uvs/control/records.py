@@ -37,6 +37,10 @@ class StepRecord:
 
 
 class Observer(Protocol):
-    """Watches the servo loop; never steers it."""
+    """Watches the servo loop; never steers it.
+
+    An observer may also define ``on_plan(waypoints, goal)``, called once before the first step
+    with the planned waypoints (n, size) and the goal.
+    """
 
     def on_step(self, record: StepRecord) -> None: ...

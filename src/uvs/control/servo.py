@@ -117,6 +117,9 @@ class Servo:
             uniformity=cfg.bezier_uniformity,
             direction=self._up_direction() if cfg.bezier_turn > 0 else None,
         )
+        for observer in self.observers:
+            if hasattr(observer, "on_plan"):
+                observer.on_plan(path, goal)
         index, phase, growing, steps = 1, "waypoint", 0, 0
         error, reason = layout.image_error(goal - y), "step budget"
         try:
