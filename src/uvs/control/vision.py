@@ -2,7 +2,7 @@
 
 The trackers run on every frame a camera delivers (call :meth:`TrackedFeatures.poll` from the
 clock, e.g. ``SimClock.subscribe``), as they would on a live stream; ``measure`` returns the
-latest tracked centres and the depth read at them.
+latest tracked centres and the depth of the tracked regions.
 """
 
 from __future__ import annotations
@@ -10,6 +10,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Sequence
 
+import cv2
 import numpy as np
 
 from uvs.control.features import FeatureLayout
@@ -18,13 +19,20 @@ from uvs.protocols import Camera, FeatureLost, Frame, Tracker, TrackState
 log = logging.getLogger(__name__)
 
 
-def depth_at(depth: np.ndarray, uv: np.ndarray, radius: int = 2) -> float:
-    """Median valid depth (m) in a (2 radius + 1)^2 window around pixel ``uv``; NaN if none."""
-    u, v = int(round(uv[0])), int(round(uv[1]))
+def region_depth(depth: np.ndarray, corners: np.ndarray, radius: int = 3) -> float:
+    """Median valid depth (m) over the tracked region: inside the quadrilateral ``corners``
+    (4, 2), or a (2 radius + 1)^2 window around a point (1, 2); NaN if no pixel is valid."""
     h, w = depth.shape
-    window = depth[
-        max(0, v - radius) : min(h, v + radius + 1), max(0, u - radius) : min(w, u + radius + 1)
-    ]
+    if len(corners) == 1:
+        u, v = np.round(corners[0]).astype(int)
+        corners = np.array([[u - radius, v - radius], [u + radius, v + radius]])
+    low = np.clip(np.floor(corners.min(axis=0)).astype(int), 0, [w - 1, h - 1])
+    high = np.clip(np.ceil(corners.max(axis=0)).astype(int) + 1, 1, [w, h])
+    window = depth[low[1] : high[1], low[0] : high[0]]
+    if len(corners) == 4:
+        mask = np.zeros(window.shape, np.uint8)
+        cv2.fillConvexPoly(mask, np.round(corners - low).astype(np.int32), 1)
+        window = window[mask.astype(bool)]
     valid = window[np.isfinite(window)]
     return float(np.median(valid)) if valid.size else float("nan")
 
@@ -94,7 +102,7 @@ class TrackedFeatures:
             for i, (frame, state) in enumerate(zip(self.frames, self.states, strict=True)):
                 if frame.depth is None:
                     raise FeatureLost(f"camera {i} has no depth stream")
-                z = depth_at(frame.depth, state.center)
+                z = region_depth(frame.depth, state.corners)
                 if not np.isfinite(z):
                     raise FeatureLost(f"no valid depth at the tracked point in camera {i}")
                 depths.append(np.array([z]))

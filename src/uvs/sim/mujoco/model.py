@@ -13,6 +13,7 @@ import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
+import cv2
 import mujoco
 import numpy as np
 
@@ -23,7 +24,7 @@ from uvs.robots import RobotDescription
 TIMESTEP = 0.002  # physics step = libbarrett's control period (500 Hz)
 HANDS = ("ball", "box")
 BALL_RADIUS = 0.033  # a tennis ball (m)
-BOX_SIZE = (0.04, 0.04, 0.02)  # half sizes (m) of the textured box
+BOX_SIZE = (0.05, 0.05, 0.05)  # half sizes (m) of the textured box
 
 
 @dataclass(frozen=True)
@@ -284,22 +285,13 @@ def _assets(root: ET.Element) -> None:
         rgb1="0.45 0.45 0.48",
         rgb2="0.35 0.35 0.38",
     )
-    ET.SubElement(
-        asset,
-        "texture",
-        name="pattern",
-        type="cube",
-        builtin="checker",
-        width="64",
-        height="64",
-        rgb1="0.1 0.2 0.7",
-        rgb2="0.95 0.95 0.9",
-        mark="random",
-        random="0.15",
-        markrgb="0.9 0.2 0.1",
-    )
+    faces = dict(zip(CUBE_FACES, PATTERN_FILES, strict=True))
+    ET.SubElement(asset, "texture", name="pattern", type="cube", **faces)
     ET.SubElement(asset, "material", name="floor", texture="floor", texrepeat="8 8")
-    ET.SubElement(asset, "material", name="pattern", texture="pattern")
+    # lit evenly (a printed pattern under lab lights): its look barely changes as it turns
+    ET.SubElement(
+        asset, "material", name="pattern", texture="pattern", emission="0.6", specular="0"
+    )
     for name, rgba in (
         ("link", "0.85 0.85 0.83 1"),
         ("joint", "0.15 0.15 0.17 1"),
@@ -373,6 +365,30 @@ def mjcf(
     return ET.tostring(root, encoding="unicode")
 
 
+CUBE_FACES = ("fileright", "fileleft", "fileup", "filedown", "filefront", "fileback")
+PATTERN_FILES = tuple(f"pattern_{i}.png" for i in range(6))
+
+
+def pattern_image(seed: int, size: int = 128) -> np.ndarray:
+    """A rich, non-repeating colour texture (multi-scale blurred noise, full contrast): each
+    face of the hand's box gets its own, so registration trackers cannot slide between faces."""
+    rng = np.random.default_rng(seed)
+    image = np.zeros((size, size, 3))
+    for sigma, weight in ((1.5, 0.5), (4.0, 1.0), (10.0, 1.0)):
+        noise = rng.normal(size=(size, size, 3))
+        image += weight * cv2.GaussianBlur(noise, (0, 0), sigma) * sigma
+    low, high = np.percentile(image, (2, 98))
+    return np.clip((image - low) / (high - low) * 255, 0, 255).astype(np.uint8)
+
+
+def texture_assets() -> dict[str, bytes]:
+    """The PNG files the model's textures name, made in memory."""
+    return {
+        name: cv2.imencode(".png", pattern_image(i))[1].tobytes()
+        for i, name in enumerate(PATTERN_FILES)
+    }
+
+
 def build_model(robot: RobotDescription, **kwargs) -> mujoco.MjModel:
     """Compile :func:`mjcf` (same keyword arguments)."""
-    return mujoco.MjModel.from_xml_string(mjcf(robot, **kwargs))
+    return mujoco.MjModel.from_xml_string(mjcf(robot, **kwargs), assets=texture_assets())

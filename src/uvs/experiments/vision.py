@@ -1,0 +1,93 @@
+"""Servo episodes with real vision on the MuJoCo WAM: rendered frames -> tracker -> servo.
+
+The same targets can be run with the privileged point source (the true projection of the same
+tool point, with pixel noise), so the cost of real vision shows. Errors are reported both as the
+servo measured them and against the true projection of the tracked point.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from uvs.control.jacobian import explore_jacobian
+from uvs.control.records import Observer
+from uvs.control.servo import Servo, ServoConfig, ServoResult
+from uvs.control.vision import TrackedFeatures
+from uvs.protocols import FeatureSource
+from uvs.sim.mujoco.picking import facing_face, point_sensor
+from uvs.sim.mujoco.world import CAMERA_SETS, MujocoWorld
+from uvs.sim.scenes import scene
+from uvs.tracking import make_tracker
+
+
+@dataclass(frozen=True)
+class VisionSpec:
+    """A 3-DOF reach seen by ``cameras`` rendered cameras (with depth features if ``depth``)."""
+
+    scene: str = "3dof"
+    cameras: int = 1
+    depth: bool = True
+    tracker: str = "lmes"  # or "privileged": the true projection with pixel noise
+    pixel_noise: float = 0.5
+    servo: ServoConfig = field(default_factory=ServoConfig)
+
+
+@dataclass
+class VisionRun:
+    """A built episode: world, feature source, goal; ``run`` explores and servos."""
+
+    world: MujocoWorld
+    source: FeatureSource
+    truth: FeatureSource  # true projections of the tracked point (no noise)
+    goal: np.ndarray
+    regions: list[np.ndarray]
+    camera_names: tuple[str, ...]
+
+    def run(self, config: ServoConfig, observers: Sequence[Observer] = ()) -> ServoResult:
+        J0 = explore_jacobian(self.world.arm, self.source)
+        servo = Servo(self.world.arm, self.source, self.source.layout, config, observers)
+        return servo.run(self.goal, J0)
+
+    def true_errors(self) -> tuple[float, float | None]:
+        """Image (px) and depth (m) error of the true tracked point against the goal."""
+        e = self.goal - self.truth.true_features(self.world.arm.joint_positions())
+        return self.source.layout.image_error(e), self.source.layout.depth_error(e)
+
+
+def build_vision_run(spec: VisionSpec, seed: int) -> VisionRun:
+    """World, trackers initialised on the hand's facing box face, and a reachable goal."""
+    rng = np.random.default_rng([seed, 1])
+    world = MujocoWorld.build(
+        scene(spec.scene),
+        cameras=spec.cameras,
+        depth=spec.depth,
+        hand="box",
+        pixel_noise=spec.pixel_noise,
+        rng=rng,
+    )
+    names = CAMERA_SETS[spec.cameras]
+    picks = [facing_face(world, name) for name in names]
+    tool_point = picks[0].tool_point  # the point every camera tracks
+    truth = point_sensor(world, tool_point, depth=spec.depth)
+    q_goal, _ = world.sample_target(np.random.default_rng([seed, 0]))
+    goal = truth.true_features(q_goal)
+    if spec.tracker == "privileged":
+        source: FeatureSource = point_sensor(
+            world,
+            tool_point,
+            depth=spec.depth,
+            pixel_noise=spec.pixel_noise,
+            rng=np.random.default_rng([seed, 2]),
+        )
+    else:
+        cameras = [world.camera(name) for name in names]
+        tracked = TrackedFeatures(
+            cameras, [make_tracker(spec.tracker) for _ in names], depth=spec.depth
+        )
+        tracked.initialize([pick.corners for pick in picks])
+        world.clock.subscribe(tracked.poll)
+        source = tracked
+    return VisionRun(world, source, truth, goal, [p.corners for p in picks], names)
