@@ -1,0 +1,253 @@
+"""Inverse-dynamics models behind one interface: ``fit(train, val, seed)``, ``predict(samples)``.
+
+Plain baselines (training mean, linear regression) and the physics baseline (rigid-body
+regressor of :mod:`uvs.dynamics.regressor` plus per-joint viscous and Coulomb friction, least
+squares) live here; the PyTorch networks in :mod:`uvs.dynamics.networks`. A saved model is a JSON
+file (kind, robot, config, small parameters) and, for networks, a ``.pt`` file beside it holding
+only a ``state_dict`` (loaded with ``weights_only=True``: no pickled code is ever executed).
+"""
+
+from __future__ import annotations
+
+import json
+from abc import ABC, abstractmethod
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any, ClassVar
+
+import numpy as np
+
+from uvs.dynamics.regressor import rigid_body_regressor
+from uvs.dynamics.samples import Samples
+from uvs.errors import ParameterError, positive
+from uvs.robots import RobotDescription
+
+FORMAT = "uvs-dynamics-model/1"
+CHUNK = 2500  # samples per regressor block (keeps the einsums in cache)
+
+
+class TorqueModel(ABC):
+    """Predicts joint torques (N, dof) from joint states (q, qdot[, qddot])."""
+
+    kind: ClassVar[str]
+
+    def __init__(self, robot: RobotDescription):
+        self.robot = robot
+
+    @abstractmethod
+    def fit(
+        self, train: Samples, val: Samples, seed: int = 0, progress: bool = False
+    ) -> TorqueModel:
+        """Fit on ``train`` (``val`` for early stopping where the model has it)."""
+
+    @abstractmethod
+    def predict(self, samples: Samples) -> np.ndarray: ...
+
+    def config(self) -> dict[str, Any]:
+        """Keyword arguments that rebuild this model (before fitting)."""
+        return {}
+
+    @abstractmethod
+    def parameters(self) -> dict[str, Any]:
+        """Fitted parameters kept in the JSON file (networks keep weights in a .pt file)."""
+
+    @abstractmethod
+    def load_parameters(self, params: dict[str, Any], source: Path) -> None:
+        """Inverse of :meth:`parameters` (``source`` names the file in errors)."""
+
+    def _check(self, samples: Samples) -> None:
+        if samples.dof != self.robot.dof:
+            raise ParameterError(
+                "samples", samples.dof, f"{self.robot.dof} joints ({self.robot.name})"
+            )
+
+
+def _array(params: dict, name: str, source: Path, shape: tuple[int, ...]) -> np.ndarray:
+    try:
+        value = np.asarray(params[name], float)
+    except (KeyError, TypeError, ValueError):
+        raise ParameterError(f"{source}: parameters.{name}", "missing", "numbers") from None
+    if value.shape != shape or not np.all(np.isfinite(value)):
+        raise ParameterError(f"{source}: parameters.{name}", value.shape, f"finite, {shape}")
+    return value
+
+
+class MeanModel(TorqueModel):
+    """The training set's mean torque, whatever the state."""
+
+    kind = "mean"
+
+    def fit(self, train: Samples, val: Samples, seed: int = 0, progress: bool = False):
+        self._check(train)
+        self.mean = train.torques().mean(axis=0)
+        return self
+
+    def predict(self, samples: Samples) -> np.ndarray:
+        return np.broadcast_to(self.mean, (len(samples), self.robot.dof)).copy()
+
+    def parameters(self) -> dict[str, Any]:
+        return {"mean": self.mean.tolist()}
+
+    def load_parameters(self, params: dict[str, Any], source: Path) -> None:
+        self.mean = _array(params, "mean", source, (self.robot.dof,))
+
+
+def _linear_inputs(s: Samples) -> np.ndarray:
+    return np.column_stack([s.q, s.qd, s.qdd, np.ones(len(s))])
+
+
+class LinearModel(TorqueModel):
+    """Least-squares affine map from (q, qdot, qddot) to torques."""
+
+    kind = "linear"
+
+    def fit(self, train: Samples, val: Samples, seed: int = 0, progress: bool = False):
+        self._check(train)
+        self.weights = np.linalg.lstsq(_linear_inputs(train), train.torques(), rcond=None)[0]
+        return self
+
+    def predict(self, samples: Samples) -> np.ndarray:
+        self._check(samples)
+        return _linear_inputs(samples) @ self.weights
+
+    def parameters(self) -> dict[str, Any]:
+        return {"weights": self.weights.tolist()}
+
+    def load_parameters(self, params: dict[str, Any], source: Path) -> None:
+        self.weights = _array(params, "weights", source, (3 * self.robot.dof + 1, self.robot.dof))
+
+
+class PhysicsModel(TorqueModel):
+    """Rigid bodies plus per-joint friction ``b qdot + c tanh(qdot / coulomb_width)``.
+
+    ``tau = [Y(q, qdot, qddot), diag(qdot), diag(tanh(qdot / w))] theta``, with theta by
+    weighted least squares (each joint's rows scaled by 1/std of its training torque), solved
+    from an incrementally built QR factor so any number of samples fits in memory; at most
+    ``max_samples`` evenly strided training samples are used. Unidentifiable parameter
+    combinations get the minimum-norm solution (only identifiable ones affect predictions).
+    """
+
+    kind = "physics"
+
+    def __init__(
+        self, robot: RobotDescription, coulomb_width: float = 0.01, max_samples: int = 200_000
+    ):
+        super().__init__(robot)
+        self.coulomb_width = positive("coulomb_width", coulomb_width)
+        if max_samples < 1:
+            raise ParameterError("max_samples", max_samples, "an integer >= 1")
+        self.max_samples = int(max_samples)
+
+    def config(self) -> dict[str, Any]:
+        return {"coulomb_width": self.coulomb_width, "max_samples": self.max_samples}
+
+    @property
+    def size(self) -> int:
+        return 12 * self.robot.dof
+
+    def design(self, s: Samples) -> Iterator[np.ndarray]:
+        """Blocks of the (samples, dof, parameters) design matrix, ``CHUNK`` samples each."""
+        self._check(s)
+        for start in range(0, len(s), CHUNK):
+            q, qd, qdd = (x[start : start + CHUNK] for x in (s.q, s.qd, s.qdd))
+            eye = np.eye(self.robot.dof)
+            yield np.concatenate(
+                [
+                    rigid_body_regressor(self.robot, q, qd, qdd),
+                    qd[:, :, None] * eye,
+                    np.tanh(qd / self.coulomb_width)[:, :, None] * eye,
+                ],
+                axis=2,
+            )
+
+    def fit(self, train: Samples, val: Samples, seed: int = 0, progress: bool = False):
+        self._check(train)
+        stride = max(1, -(-len(train) // self.max_samples))
+        sub = train.take(np.arange(0, len(train), stride))
+        tau = sub.torques()
+        scale = 1.0 / np.maximum(tau.std(axis=0), 1e-9)
+        R = np.zeros((0, self.size + 1))
+        for k, Y in enumerate(self.design(sub)):
+            rows = slice(k * CHUNK, k * CHUNK + Y.shape[0])
+            block = np.concatenate([Y, tau[rows, :, None]], axis=2) * scale[None, :, None]
+            R = np.linalg.qr(np.vstack([R, block.reshape(-1, self.size + 1)]), mode="r")
+        A, b = R[: self.size, : self.size], R[: self.size, -1]
+        norms = np.maximum(np.linalg.norm(A, axis=0), 1e-12)
+        theta = np.linalg.lstsq(A / norms, b, rcond=1e-10)[0] / norms
+        self.theta = theta
+        return self
+
+    def predict(self, samples: Samples) -> np.ndarray:
+        return np.concatenate([Y @ self.theta for Y in self.design(samples)])
+
+    def parameters(self) -> dict[str, Any]:
+        return {"theta": self.theta.tolist()}
+
+    def load_parameters(self, params: dict[str, Any], source: Path) -> None:
+        self.theta = _array(params, "theta", source, (self.size,))
+
+
+def model_kinds() -> dict[str, type[TorqueModel]]:
+    """Every model kind by name (the networks only when torch is installed)."""
+    kinds: dict[str, type[TorqueModel]] = {
+        m.kind: m for m in (MeanModel, LinearModel, PhysicsModel)
+    }
+    try:
+        from uvs.dynamics.networks import NETWORKS
+    except ImportError:
+        return kinds
+    return kinds | NETWORKS
+
+
+def make_model(kind: str, robot: RobotDescription, **config: Any) -> TorqueModel:
+    kinds = model_kinds()
+    if kind not in kinds:
+        raise ParameterError("model", kind, f"one of {', '.join(kinds)}")
+    return kinds[kind](robot, **config)
+
+
+def save_model(model: TorqueModel, path: str | Path) -> Path:
+    """Write ``path`` (.json) and, for networks, its weights beside it (``.pt``)."""
+    path = Path(path).with_suffix(".json")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    doc = {
+        "format": FORMAT,
+        "kind": model.kind,
+        "robot": model.robot.name,
+        "dof": model.robot.dof,
+        "config": model.config(),
+        "parameters": model.parameters(),
+    }
+    path.write_text(json.dumps(doc, indent=1), encoding="utf-8")
+    save_weights = getattr(model, "save_weights", None)
+    if save_weights is not None:
+        save_weights(path.with_suffix(".pt"))
+    return path
+
+
+def load_model(path: str | Path, robot: RobotDescription) -> TorqueModel:
+    """Read a model saved by :func:`save_model` for ``robot``; refuse another arm's model."""
+    path = Path(path).with_suffix(".json")
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ParameterError("model", str(path), "an existing model file") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ParameterError(f"{path}", "unreadable", f"a JSON model file ({exc})") from None
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+        raise ParameterError(f"{path}: format", doc.get("format") if doc else doc, FORMAT)
+    if doc.get("robot") != robot.name or doc.get("dof") != robot.dof:
+        raise ParameterError(
+            f"{path}: robot", f"{doc.get('robot')} ({doc.get('dof')} joints)", robot.name
+        )
+    try:
+        model = make_model(doc.get("kind"), robot, **dict(doc.get("config") or {}))
+    except TypeError as exc:
+        raise ParameterError(
+            f"{path}: config", doc.get("config"), f"valid options ({exc})"
+        ) from None
+    model.load_parameters(dict(doc.get("parameters") or {}), path)
+    load_weights = getattr(model, "load_weights", None)
+    if load_weights is not None:
+        load_weights(path.with_suffix(".pt"))
+    return model
