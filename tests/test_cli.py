@@ -17,7 +17,7 @@ def _run_dirs(out: Path) -> list[Path]:
 
 
 def test_demo_writes_run_folder(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
-    assert main(["demo", "--seed", "1", "--out", str(tmp_path)]) == 0
+    assert main(["demo", "--world", "geometric", "--seed", "1", "--out", str(tmp_path)]) == 0
     (run,) = _run_dirs(tmp_path)
     summary = json.loads((run / "summary.json").read_text())
     assert summary["success"] is True and isinstance(summary["steps"], int)
@@ -34,18 +34,30 @@ def test_demo_writes_run_folder(tmp_path: Path, capsys: pytest.CaptureFixture) -
 def test_same_seed_same_run(tmp_path: Path) -> None:
     logs = []
     for out in (tmp_path / "a", tmp_path / "b"):
-        main(["demo", "--seed", "5", "--out", str(out)])
+        main(["demo", "--world", "geometric", "--seed", "5", "--out", str(out)])
         (run,) = _run_dirs(out)
         logs.append((run / "steps.jsonl").read_text())
     assert logs[0] == logs[1]
-    main(["demo", "--seed", "6", "--out", str(tmp_path / "c")])
+    main(["demo", "--world", "geometric", "--seed", "6", "--out", str(tmp_path / "c")])
     (other,) = _run_dirs(tmp_path / "c")
     assert (other / "steps.jsonl").read_text() != logs[0]
 
 
 def test_demo_given_target(tmp_path: Path) -> None:
     target = [300.0, 250.0, 290.0, 250.0]
-    main(["demo", "--seed", "0", "--out", str(tmp_path), "--target", *map(str, target)])
+    main(
+        [
+            "demo",
+            "--world",
+            "geometric",
+            "--seed",
+            "0",
+            "--out",
+            str(tmp_path),
+            "--target",
+            *map(str, target),
+        ]
+    )
     (run,) = _run_dirs(tmp_path)
     assert json.loads((run / "summary.json").read_text())["goal"] == target
 
@@ -70,14 +82,15 @@ def test_demo_given_target(tmp_path: Path) -> None:
 def test_bad_input_exits_2_before_anything_moves(
     tmp_path: Path, capsys: pytest.CaptureFixture, args: list[str], name: str
 ) -> None:
-    assert main(["demo", "--out", str(tmp_path), *args]) == 2
+    assert main(["demo", "--world", "geometric", "--out", str(tmp_path), *args]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and name in err[0]
     assert _run_dirs(tmp_path) == []  # no run started
 
 
 def test_every_bad_field_reported_at_once(capsys: pytest.CaptureFixture, tmp_path: Path) -> None:
-    argv = ["demo", "--out", str(tmp_path), "--alpha", "0", "--solver", "x", "--max-steps", "0"]
+    argv = ["demo", "--world", "geometric", "--out", str(tmp_path), "--alpha", "0", "--solver", "x"]
+    argv += ["--max-steps", "0"]
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert all(name in err for name in ("alpha", "solver", "max_steps"))
@@ -101,15 +114,40 @@ def test_experiment_table_and_bad_episodes(capsys: pytest.CaptureFixture) -> Non
     assert main(["experiment", "alpha", "--episodes", "0"]) == 2
 
 
-@pytest.mark.slow
-def test_console_script_runs_demo(tmp_path: Path) -> None:
+def _uvs(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
     uvs = Path(sys.executable).with_name("uvs")
-    done = subprocess.run(
-        [str(uvs), "demo", "--seed", "2", "--out", str(tmp_path)],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        check=False,
+    return subprocess.run(
+        [str(uvs), *args], capture_output=True, text=True, timeout=timeout, check=False
     )
+
+
+@pytest.mark.slow
+def test_main_job_on_the_mujoco_wam_with_real_tracking(tmp_path: Path) -> None:
+    """The README's main command: rendered RGB-D frames -> tracker -> servo, headless."""
+    done = _uvs("demo", "--headless", "--seed", "0", "--out", str(tmp_path))
     assert done.returncode == 0, done.stderr
     assert "reached" in done.stdout and "run folder" in done.stdout
+    (run,) = _run_dirs(tmp_path)
+    summary = json.loads((run / "summary.json").read_text())
+    assert summary["world"] == "mujoco" and summary["tracker"] == "esm" and summary["depth"]
+    assert summary["final_error_px"] <= 1.0 and summary["final_depth_error_m"] <= 0.005
+    assert summary["true_final_error_px"] <= 2.0  # where the tracked point really is
+    for name in ("run.mp4", "run.gif", "error.png", "joints.png", "condition.png"):
+        assert (run / name).stat().st_size > 1000, name
+    steps = [json.loads(line) for line in (run / "steps.jsonl").read_text().splitlines()]
+    assert len(steps) == summary["steps"] and len(steps[0]["y"]) == 3  # u, v, depth
+
+
+@pytest.mark.slow
+def test_lost_tracker_ends_the_run_with_a_reason_not_a_trace(tmp_path: Path) -> None:
+    """Seed 2's target turns the tracked face away from the camera: the tracker loses it."""
+    done = _uvs("demo", "--headless", "--seed", "2", "--out", str(tmp_path))
+    assert done.returncode == 1 and "Traceback" not in done.stderr
+    (run,) = _run_dirs(tmp_path)
+    summary = json.loads((run / "summary.json").read_text())
+    assert summary["success"] is False and "features lost" in summary["reason"]
+
+
+def test_unknown_tracker_exits_2_before_anything_moves(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+    assert main(["demo", "--headless", "--tracker", "nope", "--out", str(tmp_path)]) == 2
+    assert "tracker" in capsys.readouterr().err and _run_dirs(tmp_path) == []

@@ -84,11 +84,12 @@ def test_run_is_recorded(tmp_path: Path, depth: bool) -> None:
 
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["success"] is True and summary["steps"] == len(records)
-    files = ["steps.jsonl", "error.png", "camera_0.png", "camera_1.png", "summary.json"]
+    pictures = ["error.png", "condition.png", "camera_0.png", "camera_1.png"]
+    files = ["steps.jsonl", *pictures, "summary.json"]
     assert sorted(summary["files"]) == sorted(files)
     for name in files:
         assert (run_dir / name).is_file()
-    for name in ("error.png", "camera_0.png", "camera_1.png"):
+    for name in pictures:
         _assert_png(run_dir / name)
 
 

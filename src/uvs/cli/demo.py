@@ -1,100 +1,108 @@
-"""``uvs demo``: the main job: reach a target with the 3-DOF WAM and two cameras, in simulation."""
+"""``uvs demo``: the main job, in simulation.
+
+Default: the MuJoCo WAM (3-DOF task: joints 1, 2, 4) seen by one RealSense-like RGB-D camera;
+the rendered frames go through a registration tracker (ESM + NCC + homography) to image and depth
+features; the Jacobian comes from exploratory motions; Bezier waypoints, Broyden-updated velocity
+steps and convergence steps bring the tracked cube face to a reachable target. Headless it picks
+the face and the target itself; with a display (or ``--gui``) the user picks them.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
 from uvs.control.jacobian import explore_jacobian
 from uvs.control.records import StepRecord
-from uvs.control.servo import Servo, ServoConfig
-from uvs.errors import validated
+from uvs.control.servo import Servo, ServoConfig, ServoResult, StopRequested
+from uvs.errors import ParameterError, validated
 from uvs.experiments.episode import EpisodeSpec, goal_for
 from uvs.interface.recorder import RunRecorder
+from uvs.interface.trace import JointTrace
+from uvs.protocols import FeatureLost
+
+WORLDS = ("mujoco", "geometric")
+VIDEO, GIF = "run.mp4", "run.gif"
 
 
 class ProgressLine:
-    """Prints one line per sub-reach (an observer)."""
+    """One line per sub-reach above a progress bar (an observer)."""
+
+    def __init__(self, total: int):
+        self.bar = tqdm(total=total, unit="step", desc="servo", leave=False)
 
     def on_step(self, record: StepRecord) -> None:
-        print(
+        self.bar.update(1)
+        self.bar.write(
             f"step {record.step:3d}  {record.phase:<11} waypoint {record.waypoint_index:2d}  "
-            f"error {record.image_error:7.2f} px  |dq| {np.linalg.norm(record.dq):.3f} rad  "
-            f"cond {record.condition:8.1f}"
+            f"error {record.image_error:7.2f} px"
+            + ("" if record.depth_error is None else f"  depth {record.depth_error * 1e3:6.1f} mm")
+            + f"  |dq| {np.linalg.norm(record.dq):.3f} rad  cond {record.condition:8.1f}"
         )
 
-
-def run_demo(
-    seed: int,
-    out: Path,
-    config: ServoConfig,
-    *,
-    cameras: int = 2,
-    depth: bool = False,
-    target: list[float] | None = None,
-    world_name: str = "geometric",
-) -> dict:
-    """Run the demo on ``world_name`` and write its run folder; returns the summary."""
-    spec = EpisodeSpec(
-        scene="3dof", cameras=cameras, depth=depth, servo=config, world_name=world_name
-    )
-    world = spec.world(seed)
-    goal = world.layout.check_target(target, "target") if target else goal_for(world, seed)
-    run_dir = out / f"demo-seed{seed}-{time.strftime('%Y%m%d-%H%M%S')}"
-    print(
-        f"uvs demo: 3-DOF WAM (J1, J2, J4), {cameras} camera(s), seed {seed}, goal "
-        f"{np.round(goal, 1).tolist()}"
-    )
-    with RunRecorder(run_dir, world.layout) as recorder:
-        J0 = explore_jacobian(world.arm, world.sensor, spec.delta)
-        print(
-            f"initial Jacobian from {2 * world.arm.subset.dof} exploratory motions "
-            f"(delta {spec.delta} rad):\n{np.array2string(J0, precision=1)}"
-        )
-        servo = Servo(world.arm, world.sensor, world.layout, config, [recorder, ProgressLine()])
-        result = servo.run(goal, J0)
-        summary = {
-            "success": bool(result.success and world.arm.violations == 0),
-            "reason": result.reason,
-            "steps": result.steps,
-            "final_error_px": result.final_image_error,
-            "final_depth_error_m": result.final_depth_error,
-            "limit_violations": world.arm.violations,
-            "sim_time_s": world.clock.now(),
-            "seed": seed,
-            "world": world_name,
-            "scene": "3dof",
-            "cameras": cameras,
-            "depth": depth,
-            "goal": goal.tolist(),
-            "initial_jacobian": J0.tolist(),
-            "final_jacobian": result.jacobian.tolist(),
-            "config": config.model_dump(),
-        }
-        recorder.finish(summary, result.waypoints, result.start, goal)
-    status = "reached" if summary["success"] else f"FAILED ({result.reason})"
-    print(
-        f"{status} in {result.steps} steps, final error {result.final_image_error:.2f} px, "
-        f"{world.clock.now():.1f} s simulated"
-    )
-    print(f"run folder: {run_dir}")
-    return json.loads((run_dir / "summary.json").read_text())
+    def close(self) -> None:
+        self.bar.close()
 
 
-WORLDS = ("geometric", "mujoco")  # ros comes with its issue
+@dataclass(frozen=True)
+class DemoOptions:
+    """The demo's choices, validated before anything moves."""
+
+    seed: int
+    out: Path
+    config: ServoConfig
+    world: str = "mujoco"
+    cameras: int = 1
+    depth: bool = True
+    tracker: str = "esm"
+    gui: bool = False
+    target: tuple[float, ...] | None = None
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    parser = sub.add_parser("demo", help="reach a target with the simulated 3-DOF WAM")
+    parser = sub.add_parser("demo", help="reach a target with the simulated WAM (the main job)")
     parser.add_argument("--seed", type=int, default=0, help="same seed, same run")
     parser.add_argument("--out", type=Path, default=Path("runs"), help="where the run folder goes")
-    parser.add_argument("--world", choices=WORLDS, default="geometric")
-    parser.add_argument("--cameras", type=int, choices=(1, 2), default=2)
-    parser.add_argument("--depth", action="store_true", help="add depth features (u, v, z)")
+    parser.add_argument(
+        "--world",
+        choices=WORLDS,
+        default="mujoco",
+        help="mujoco: rendered frames and a tracker; geometric: projected points",
+    )
+    parser.add_argument(
+        "--cameras",
+        type=int,
+        choices=(1, 2),
+        default=None,
+        help="1 (default on mujoco) or 2 side by side (default on geometric)",
+    )
+    parser.add_argument(
+        "--depth",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="depth features (u, v, z); default on with one camera",
+    )
+    parser.add_argument(
+        "--tracker",
+        default="esm",
+        help="a uvs tracker name (esm, lmes, ic, pffc, lk, ...) or 'privileged'",
+    )
+    display = parser.add_mutually_exclusive_group()
+    display.add_argument(
+        "--gui",
+        dest="gui",
+        action="store_true",
+        default=None,
+        help="pick the tracked region and target in a window",
+    )
+    display.add_argument("--headless", dest="gui", action="store_false")
     parser.add_argument(
         "--target",
         type=float,
@@ -133,14 +141,201 @@ def servo_config(args: argparse.Namespace) -> ServoConfig:
     )
 
 
-def run(args: argparse.Namespace) -> int:
-    summary = run_demo(
+def options_from(args: argparse.Namespace) -> DemoOptions:
+    cameras = args.cameras or (1 if args.world == "mujoco" else 2)
+    depth = args.depth if args.depth is not None else cameras == 1
+    gui = args.gui if args.gui is not None else bool(os.environ.get("DISPLAY"))
+    if gui and args.world != "mujoco":
+        raise ParameterError("gui", gui, "the mujoco world (the geometric one has no images)")
+    if args.world == "mujoco" and args.tracker != "privileged":
+        from uvs.tracking import make_tracker
+
+        make_tracker(args.tracker)  # an unknown name fails here, before anything moves
+    target = tuple(args.target) if args.target else None
+    return DemoOptions(
         args.seed,
         args.out,
         servo_config(args),
-        cameras=args.cameras,
-        depth=args.depth,
-        target=args.target,
-        world_name=args.world,
+        args.world,
+        cameras,
+        depth,
+        args.tracker,
+        gui,
+        target,
     )
+
+
+def run(args: argparse.Namespace) -> int:
+    summary = run_demo(options_from(args))
     return 0 if summary["success"] else 1
+
+
+def run_demo(opts: DemoOptions) -> dict:
+    """Run the demo and write its run folder; returns the summary."""
+    if opts.world == "geometric":
+        return _geometric(opts)
+    return _mujoco(opts)
+
+
+def _run_dir(opts: DemoOptions) -> Path:
+    return opts.out / f"demo-seed{opts.seed}-{time.strftime('%Y%m%d-%H%M%S')}"
+
+
+def _explore_and_servo(arm, source, layout, config, observers, goal):  # noqa: ANN001, ANN202
+    """Exploratory Jacobian, then the servo; a lost feature during exploration ends the run."""
+    print(f"exploring: each of {', '.join(arm.joint_names)} moved +-0.15 rad (most distal first)")
+    try:
+        J0 = explore_jacobian(arm, source)
+    except (FeatureLost, StopRequested) as exc:
+        arm.stop()
+        return (
+            None,
+            f"{'stopped' if isinstance(exc, StopRequested) else 'features lost'} "
+            f"while exploring: {exc}",
+        )
+    print(f"initial Jacobian:\n{np.array2string(J0, precision=2, suppress_small=True)}")
+    return Servo(arm, source, layout, config, observers).run(goal, J0), None
+
+
+def _plan(result: ServoResult | None, goal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Waypoints and start of the run (just the goal when it never started)."""
+    return (goal[None], goal) if result is None else (result.waypoints, result.start)
+
+
+def _summary(
+    opts: DemoOptions,
+    result: ServoResult | None,
+    failure: str | None,
+    arm,
+    layout,  # noqa: ANN001
+    goal: np.ndarray,
+    clock,
+) -> dict:  # noqa: ANN001
+    reached = result is not None and result.success and arm.violations == 0
+    return {
+        "success": bool(reached),
+        "reason": failure or result.reason,
+        "steps": 0 if result is None else result.steps,
+        "final_error_px": None if result is None else result.final_image_error,
+        "final_depth_error_m": None if result is None else result.final_depth_error,
+        "limit_violations": arm.violations,
+        "sim_time_s": clock.now(),
+        "seed": opts.seed,
+        "world": opts.world,
+        "scene": "3dof",
+        "cameras": opts.cameras,
+        "depth": opts.depth,
+        "tracker": opts.tracker if opts.world == "mujoco" else "projected points",
+        "goal": goal.tolist(),
+        "final_jacobian": None if result is None else result.jacobian.tolist(),
+        "config": opts.config.model_dump(),
+    }
+
+
+def _report(summary: dict, run_dir: Path) -> dict:
+    status = "reached" if summary["success"] else f"FAILED ({summary['reason']})"
+    error = summary["final_error_px"]
+    print(
+        f"{status} in {summary['steps']} steps"
+        + ("" if error is None else f", final error {error:.2f} px")
+        + f", {summary['sim_time_s']:.1f} s simulated"
+    )
+    print(f"run folder: {run_dir}")
+    return json.loads((run_dir / "summary.json").read_text())
+
+
+def _geometric(opts: DemoOptions) -> dict:
+    spec = EpisodeSpec(scene="3dof", cameras=opts.cameras, depth=opts.depth, servo=opts.config)
+    world = spec.world(opts.seed)
+    goal = (
+        world.layout.check_target(opts.target, "target")
+        if opts.target
+        else goal_for(world, opts.seed)
+    )
+    print(
+        f"uvs demo: geometric WAM, 3-DOF, {opts.cameras} camera(s), seed {opts.seed}, "
+        f"goal {np.round(goal, 1).tolist()}"
+    )
+    run_dir = _run_dir(opts)
+    trace = JointTrace(world.arm)
+    world.clock.subscribe(trace)
+    progress = ProgressLine(opts.config.max_steps)
+    with RunRecorder(run_dir, world.layout) as recorder:
+        result, failure = _explore_and_servo(
+            world.arm, world.sensor, world.layout, opts.config, [recorder, progress], goal
+        )
+        progress.close()
+        summary = _summary(opts, result, failure, world.arm, world.layout, goal, world.clock)
+        recorder.finish(summary, *_plan(result, goal), goal, trace)
+    return _report(summary, run_dir)
+
+
+def _mujoco(opts: DemoOptions) -> dict:
+    from uvs.experiments.vision import VisionSpec, build_vision_run, vision_world
+    from uvs.interface.video import VideoRecorder
+
+    spec = VisionSpec(
+        cameras=opts.cameras, depth=opts.depth, tracker=opts.tracker, servo=opts.config
+    )
+    world = vision_world(spec, opts.seed)
+    gui, selection = _gui_selection(world, spec) if opts.gui else (None, None)
+    run = build_vision_run(spec, opts.seed, world, selection)
+    if opts.target:
+        run.goal = run.source.layout.check_target(opts.target, "target")
+    layout = run.source.layout
+    print(
+        f"uvs demo: MuJoCo WAM, 3-DOF (J1, J2, J4), {opts.cameras} RGB{'-D' if opts.depth else ''}"
+        f" camera(s), tracker {opts.tracker}, seed {opts.seed}, goal "
+        f"{np.round(run.goal, 3).tolist()}"
+    )
+    run_dir = _run_dir(opts)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    trace = JointTrace(world.arm)
+    world.clock.subscribe(trace)
+    observers: list = [] if gui is None else [gui]
+    video = None
+    if opts.tracker != "privileged":
+        video = VideoRecorder(run_dir / VIDEO, run.source, layout, gui=gui)
+        world.clock.subscribe(video)
+        observers.append(video)
+    progress = ProgressLine(opts.config.max_steps)
+    with RunRecorder(run_dir, layout) as recorder:
+        result, failure = _explore_and_servo(
+            world.arm, run.source, layout, opts.config, [recorder, progress, *observers], run.goal
+        )
+        progress.close()
+        summary = _summary(opts, result, failure, world.arm, layout, run.goal, world.clock)
+        if selection is None:  # the automatic pick knows where the tracked point truly is
+            true_px, true_depth = run.true_errors()
+            summary["true_final_error_px"], summary["true_final_depth_error_m"] = (
+                true_px,
+                true_depth,
+            )
+        extra = []
+        if video is not None:
+            video.close(run_dir / GIF)
+            extra = [VIDEO, GIF] if video.frames_written else []
+        recorder.finish(summary, *_plan(result, run.goal), run.goal, trace, extra)
+    world.close()
+    return _report(summary, run_dir)
+
+
+def _gui_selection(world, spec):  # noqa: ANN001, ANN202
+    """Ask the user, in a window per camera, what to track and where to go; the first camera's
+    window then shows the run."""
+    from uvs.control.vision import region_depth
+    from uvs.experiments.vision import Selection
+    from uvs.interface.gui import TaskGUI
+    from uvs.sim.mujoco.world import CAMERA_SETS
+
+    regions, goal, guis = [], [], []
+    for name in CAMERA_SETS[spec.cameras]:
+        camera = world.camera(name)
+        guis.append(TaskGUI(camera, window=f"uvs demo: camera {name}"))
+        picked = guis[-1].pick()
+        regions.append(picked.region)
+        goal.extend(picked.target)
+        if spec.depth:
+            frame = camera.read()
+            goal.append(region_depth(frame.depth, picked.target[None, :], radius=4))
+    return guis[0], Selection(regions, np.asarray(goal))

@@ -57,23 +57,50 @@ class VisionRun:
         return self.source.layout.image_error(e), self.source.layout.depth_error(e)
 
 
-def build_vision_run(spec: VisionSpec, seed: int) -> VisionRun:
-    """World, trackers initialised on the hand's facing box face, and a reachable goal."""
-    rng = np.random.default_rng([seed, 1])
-    world = MujocoWorld.build(
+@dataclass(frozen=True)
+class Selection:
+    """What to track in each camera (a point or 4 corners) and the goal feature vector."""
+
+    regions: list[np.ndarray]
+    goal: np.ndarray
+
+
+def vision_world(spec: VisionSpec, seed: int) -> MujocoWorld:
+    """The MuJoCo 3-DOF world of episode ``seed`` with the textured hand cube."""
+    return MujocoWorld.build(
         scene(spec.scene),
         cameras=spec.cameras,
         depth=spec.depth,
         hand="box",
         pixel_noise=spec.pixel_noise,
-        rng=rng,
+        rng=np.random.default_rng([seed, 1]),
     )
-    names = CAMERA_SETS[spec.cameras]
+
+
+def auto_selection(world: MujocoWorld, seed: int) -> tuple[Selection, np.ndarray]:
+    """Pick as a user would: the cube face each camera sees, and a reachable goal for the
+    centre of camera 0's face (its tool-frame point is returned too)."""
+    names = CAMERA_SETS[len(world.sensor.cameras)]
     picks = [facing_face(world, name) for name in names]
-    tool_point = picks[0].tool_point  # the point every camera tracks
-    truth = point_sensor(world, tool_point, depth=spec.depth)
+    tool_point = picks[0].tool_point
+    truth = point_sensor(world, tool_point, depth=world.layout.has_depth)
     q_goal, _ = world.sample_target(np.random.default_rng([seed, 0]))
-    goal = truth.true_features(q_goal)
+    world.show_target(world.sensor.point(q_goal))  # the red ball, hidden in the cube on arrival
+    return Selection([p.corners for p in picks], truth.true_features(q_goal)), tool_point
+
+
+def build_vision_run(
+    spec: VisionSpec,
+    seed: int,
+    world: MujocoWorld | None = None,
+    selection: Selection | None = None,
+) -> VisionRun:
+    """Trackers started on the selection (default: :func:`auto_selection`), ready to run."""
+    world = world or vision_world(spec, seed)
+    names = CAMERA_SETS[spec.cameras]
+    auto, tool_point = auto_selection(world, seed)
+    selection = selection or auto
+    truth = point_sensor(world, tool_point, depth=spec.depth)
     if spec.tracker == "privileged":
         source: FeatureSource = point_sensor(
             world,
@@ -87,7 +114,8 @@ def build_vision_run(spec: VisionSpec, seed: int) -> VisionRun:
         tracked = TrackedFeatures(
             cameras, [make_tracker(spec.tracker) for _ in names], depth=spec.depth
         )
-        tracked.initialize([pick.corners for pick in picks])
+        tracked.initialize(selection.regions)
         world.clock.subscribe(tracked.poll)
         source = tracked
-    return VisionRun(world, source, truth, goal, [p.corners for p in picks], names)
+    goal = source.layout.check_target(selection.goal, "target")
+    return VisionRun(world, source, truth, goal, selection.regions, names)

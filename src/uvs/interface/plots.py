@@ -182,3 +182,29 @@ def plot_camera_view(
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize="small")
     fig.savefig(out)
+
+
+def plot_condition(records: Sequence[StepRecord], path: Path) -> None:
+    """Condition number of the Jacobian each step solved with (log scale)."""
+    fig = Figure(figsize=(8, 3), layout="constrained")
+    ax = fig.subplots()
+    ax.semilogy([r.step for r in records], [r.condition for r in records], "o-", ms=3)
+    ax.set(xlabel="step", ylabel="condition number", title="Jacobian condition number")
+    ax.grid(True, which="both", alpha=0.3)
+    fig.savefig(path, dpi=100)
+
+
+def plot_joints(times: np.ndarray, positions: np.ndarray, names: Sequence[str], path: Path) -> None:
+    """Joint positions (rad) and velocities (rad/s, differentiated) against time."""
+    velocities = np.gradient(positions, times, axis=0) if len(times) > 1 else positions * 0
+    fig = Figure(figsize=(8, 6), layout="constrained")
+    top, bottom = fig.subplots(2, 1, sharex=True)
+    for j, name in enumerate(names):
+        top.plot(times, positions[:, j], label=name)
+        bottom.plot(times, velocities[:, j], label=name)
+    top.set(ylabel="position (rad)", title="Active joints")
+    bottom.set(xlabel="time (s)", ylabel="velocity (rad/s)")
+    for ax in (top, bottom):
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="best", fontsize="small")
+    fig.savefig(path, dpi=100)

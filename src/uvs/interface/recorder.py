@@ -1,8 +1,10 @@
-"""Record a servo run to disk: a JSON-lines step log, a summary and plots."""
+"""Record a servo run to disk: a JSON-lines step log, a summary and plots (errors, each camera's
+view, the Jacobian's condition number, and the joints against time when a trace was taken)."""
 
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from pathlib import Path
 from types import TracebackType
 from typing import Any
@@ -11,11 +13,14 @@ import numpy as np
 
 from uvs.control.features import FeatureLayout
 from uvs.control.records import StepRecord
-from uvs.interface.plots import plot_camera_view, plot_errors
+from uvs.interface.plots import plot_camera_view, plot_condition, plot_errors, plot_joints
+from uvs.interface.trace import JointTrace
 
 STEPS_FILE = "steps.jsonl"
 SUMMARY_FILE = "summary.json"
 ERROR_PLOT = "error.png"
+CONDITION_PLOT = "condition.png"
+JOINTS_PLOT = "joints.png"
 
 
 class RunRecorder:
@@ -39,14 +44,28 @@ class RunRecorder:
         self._log.close()
 
     def finish(
-        self, summary: dict[str, Any], waypoints: np.ndarray, start: np.ndarray, goal: np.ndarray
+        self,
+        summary: dict[str, Any],
+        waypoints: np.ndarray,
+        start: np.ndarray,
+        goal: np.ndarray,
+        trace: JointTrace | None = None,
+        extra_files: Sequence[str] = (),
     ) -> Path:
-        """Close the log, write the plots and ``summary.json``; return the run directory."""
+        """Close the log, write the plots and ``summary.json``; return the run directory.
+
+        ``extra_files`` names files other observers wrote into the run folder (e.g. a video).
+        """
         self.close()
-        files = [STEPS_FILE]
+        files = [STEPS_FILE, *extra_files]
         if self.records:
             plot_errors(self.records, self.run_dir / ERROR_PLOT)
-            files.append(ERROR_PLOT)
+            plot_condition(self.records, self.run_dir / CONDITION_PLOT)
+            files += [ERROR_PLOT, CONDITION_PLOT]
+        if trace is not None and len(trace.times) > 1:
+            times, positions = trace.arrays()
+            plot_joints(times, positions, trace.arm.joint_names, self.run_dir / JOINTS_PLOT)
+            files.append(JOINTS_PLOT)
         path = np.stack([r.y for r in self.records]) if self.records else None
         for cam in range(len(self.layout.image_sizes)):
             name = f"camera_{cam}.png"
