@@ -27,6 +27,7 @@ from uvs.experiments.episode import EpisodeSpec, goal_for
 from uvs.interface.recorder import RunRecorder
 from uvs.interface.trace import JointTrace
 from uvs.protocols import FeatureLost
+from uvs.sim.scenes import ServoScene
 
 WORLDS = ("mujoco", "geometric")
 VIDEO, GIF = "run.mp4", "run.gif"
@@ -64,6 +65,8 @@ class DemoOptions:
     tracker: str = "esm"
     gui: bool = False
     target: tuple[float, ...] | None = None
+    scene: str | ServoScene = "3dof"
+    delta: float = 0.15
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -181,11 +184,14 @@ def _run_dir(opts: DemoOptions) -> Path:
     return opts.out / f"demo-seed{opts.seed}-{time.strftime('%Y%m%d-%H%M%S')}"
 
 
-def _explore_and_servo(arm, source, layout, config, observers, goal):  # noqa: ANN001, ANN202
+def _explore_and_servo(arm, source, layout, opts, observers, goal):  # noqa: ANN001, ANN202
     """Exploratory Jacobian, then the servo; a lost feature during exploration ends the run."""
-    print(f"exploring: each of {', '.join(arm.joint_names)} moved +-0.15 rad (most distal first)")
+    print(
+        f"exploring: each of {', '.join(arm.joint_names)} moved +-{opts.delta} rad "
+        "(most distal first)"
+    )
     try:
-        J0 = explore_jacobian(arm, source)
+        J0 = explore_jacobian(arm, source, opts.delta)
     except (FeatureLost, StopRequested) as exc:
         arm.stop()
         return (
@@ -194,7 +200,7 @@ def _explore_and_servo(arm, source, layout, config, observers, goal):  # noqa: A
             f"while exploring: {exc}",
         )
     print(f"initial Jacobian:\n{np.array2string(J0, precision=2, suppress_small=True)}")
-    return Servo(arm, source, layout, config, observers).run(goal, J0), None
+    return Servo(arm, source, layout, opts.config, observers).run(goal, J0), None
 
 
 def _plan(result: ServoResult | None, goal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -222,7 +228,7 @@ def _summary(
         "sim_time_s": clock.now(),
         "seed": opts.seed,
         "world": opts.world,
-        "scene": "3dof",
+        "scene": opts.scene if isinstance(opts.scene, str) else opts.scene.name,
         "cameras": opts.cameras,
         "depth": opts.depth,
         "tracker": opts.tracker if opts.world == "mujoco" else "projected points",
@@ -245,7 +251,13 @@ def _report(summary: dict, run_dir: Path) -> dict:
 
 
 def _geometric(opts: DemoOptions) -> dict:
-    spec = EpisodeSpec(scene="3dof", cameras=opts.cameras, depth=opts.depth, servo=opts.config)
+    spec = EpisodeSpec(
+        scene=opts.scene,
+        cameras=opts.cameras,
+        depth=opts.depth,
+        servo=opts.config,
+        delta=opts.delta,
+    )
     world = spec.world(opts.seed)
     goal = (
         world.layout.check_target(opts.target, "target")
@@ -253,7 +265,8 @@ def _geometric(opts: DemoOptions) -> dict:
         else goal_for(world, opts.seed)
     )
     print(
-        f"uvs demo: geometric WAM, 3-DOF, {opts.cameras} camera(s), seed {opts.seed}, "
+        f"uvs demo: geometric WAM ({', '.join(world.arm.joint_names)}), {opts.cameras} "
+        f"camera(s), seed {opts.seed}, "
         f"goal {np.round(goal, 1).tolist()}"
     )
     run_dir = _run_dir(opts)
@@ -262,7 +275,7 @@ def _geometric(opts: DemoOptions) -> dict:
     progress = ProgressLine(opts.config.max_steps)
     with RunRecorder(run_dir, world.layout) as recorder:
         result, failure = _explore_and_servo(
-            world.arm, world.sensor, world.layout, opts.config, [recorder, progress], goal
+            world.arm, world.sensor, world.layout, opts, [recorder, progress], goal
         )
         progress.close()
         summary = _summary(opts, result, failure, world.arm, world.layout, goal, world.clock)
@@ -275,7 +288,11 @@ def _mujoco(opts: DemoOptions) -> dict:
     from uvs.interface.video import VideoRecorder
 
     spec = VisionSpec(
-        cameras=opts.cameras, depth=opts.depth, tracker=opts.tracker, servo=opts.config
+        scene=opts.scene,
+        cameras=opts.cameras,
+        depth=opts.depth,
+        tracker=opts.tracker,
+        servo=opts.config,
     )
     world = vision_world(spec, opts.seed)
     gui, selection = _gui_selection(world, spec) if opts.gui else (None, None)
@@ -284,7 +301,8 @@ def _mujoco(opts: DemoOptions) -> dict:
         run.goal = run.source.layout.check_target(opts.target, "target")
     layout = run.source.layout
     print(
-        f"uvs demo: MuJoCo WAM, 3-DOF (J1, J2, J4), {opts.cameras} RGB{'-D' if opts.depth else ''}"
+        f"uvs demo: MuJoCo WAM ({', '.join(world.arm.joint_names)}), {opts.cameras} "
+        f"RGB{'-D' if opts.depth else ''}"
         f" camera(s), tracker {opts.tracker}, seed {opts.seed}, goal "
         f"{np.round(run.goal, 3).tolist()}"
     )
@@ -301,7 +319,7 @@ def _mujoco(opts: DemoOptions) -> dict:
     progress = ProgressLine(opts.config.max_steps)
     with RunRecorder(run_dir, layout) as recorder:
         result, failure = _explore_and_servo(
-            world.arm, run.source, layout, opts.config, [recorder, progress, *observers], run.goal
+            world.arm, run.source, layout, opts, [recorder, progress, *observers], run.goal
         )
         progress.close()
         summary = _summary(opts, result, failure, world.arm, layout, run.goal, world.clock)

@@ -12,7 +12,7 @@ from uvs.control.records import Observer, StepRecord
 from uvs.control.servo import Servo, ServoConfig, ServoResult
 from uvs.errors import choice
 from uvs.sim.geometric import GeometricWorld, SimWorld
-from uvs.sim.scenes import scene
+from uvs.sim.scenes import ServoScene, scene
 
 WORLDS = ("geometric", "mujoco")
 
@@ -30,7 +30,7 @@ def world_class(name: str) -> type[SimWorld]:
 class EpisodeSpec:
     """What to run: world, scene, sensing, and the servo's configuration."""
 
-    scene: str = "3dof"
+    scene: str | ServoScene = "3dof"
     cameras: int = 2
     depth: bool = False
     pixel_noise: float = 0.5

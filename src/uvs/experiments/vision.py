@@ -19,7 +19,7 @@ from uvs.control.vision import TrackedFeatures
 from uvs.protocols import FeatureSource
 from uvs.sim.mujoco.picking import facing_face, point_sensor
 from uvs.sim.mujoco.world import CAMERA_SETS, MujocoWorld
-from uvs.sim.scenes import scene
+from uvs.sim.scenes import ServoScene, scene
 from uvs.tracking import make_tracker
 
 
@@ -27,7 +27,7 @@ from uvs.tracking import make_tracker
 class VisionSpec:
     """A 3-DOF reach seen by ``cameras`` rendered cameras (with depth features if ``depth``)."""
 
-    scene: str = "3dof"
+    scene: str | ServoScene = "3dof"
     cameras: int = 1
     depth: bool = True
     tracker: str = "lmes"  # or "privileged": the true projection with pixel noise

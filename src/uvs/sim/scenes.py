@@ -14,7 +14,7 @@ import numpy as np
 
 from uvs.errors import choice
 from uvs.geometry import Intrinsics, PinholeCamera, StereoRig
-from uvs.robots import ActiveSubset, RobotDescription, wam7
+from uvs.robots import ActiveSubset, RobotDescription, wam4, wam7
 
 # A RealSense-like colour stream: 640 x 480, fx ~ fy ~ 610.
 REALSENSE_640 = Intrinsics(fx=610.0, fy=610.0, cx=319.5, cy=239.5, width=640, height=480)
@@ -35,8 +35,10 @@ class ServoScene:
     rig_target: tuple[float, float, float] = (0.3, 0.0, 0.55)
     baseline: float = 0.9
 
+    robot_name: str = "wam7"
+
     def robot(self) -> RobotDescription:
-        return wam7()
+        return {"wam7": wam7, "wam4": wam4}[choice("robot", self.robot_name, ("wam7", "wam4"))]()
 
     def subset(self) -> ActiveSubset:
         return ActiveSubset(self.robot(), self.active, locked=self.start, marker=self.marker)
@@ -72,6 +74,8 @@ SCENES = {
 }
 
 
-def scene(name: str) -> ServoScene:
-    """A scene by name (one of :data:`SCENES`)."""
+def scene(name: str | ServoScene) -> ServoScene:
+    """A scene by name (one of :data:`SCENES`); a ServoScene is returned as it is."""
+    if isinstance(name, ServoScene):
+        return name
     return SCENES[choice("scene", name, SCENES)]
