@@ -85,7 +85,6 @@ def auto_selection(world: MujocoWorld, seed: int) -> tuple[Selection, np.ndarray
     tool_point = picks[0].tool_point
     truth = point_sensor(world, tool_point, depth=world.layout.has_depth)
     q_goal, _ = world.sample_target(np.random.default_rng([seed, 0]))
-    world.show_target(world.sensor.point(q_goal))  # the red ball, hidden in the cube on arrival
     return Selection([p.corners for p in picks], truth.true_features(q_goal)), tool_point
 
 
