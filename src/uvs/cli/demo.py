@@ -97,15 +97,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         default="esm",
         help="a uvs tracker name (esm, lmes, ic, pffc, lk, ...) or 'privileged'",
     )
-    display = parser.add_mutually_exclusive_group()
-    display.add_argument(
-        "--gui",
-        dest="gui",
-        action="store_true",
-        default=None,
-        help="pick the tracked region and target in a window",
-    )
-    display.add_argument("--headless", dest="gui", action="store_false")
+    add_display_arguments(parser, default=None)
     parser.add_argument(
         "--target",
         type=float,
@@ -115,6 +107,19 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     add_servo_arguments(parser)
     parser.set_defaults(func=run)
+
+
+def add_display_arguments(parser: argparse.ArgumentParser, default: bool | None) -> None:
+    """``--gui`` / ``--headless`` (default None: a GUI when a display is there)."""
+    display = parser.add_mutually_exclusive_group()
+    display.add_argument(
+        "--gui",
+        dest="gui",
+        action="store_true",
+        default=default,
+        help="pick the tracked region and target in a window (mujoco world)",
+    )
+    display.add_argument("--headless", dest="gui", action="store_false")
 
 
 def add_servo_arguments(parser: argparse.ArgumentParser) -> None:
@@ -250,6 +255,41 @@ def _report(summary: dict, run_dir: Path) -> dict:
     return json.loads((run_dir / "summary.json").read_text())
 
 
+def _record(
+    opts: DemoOptions,
+    world,
+    source,
+    layout,
+    goal: np.ndarray,  # noqa: ANN001
+    observers=(),
+    video=None,
+    truth=None,
+) -> dict:  # noqa: ANN001
+    """Explore, servo and write the run folder (log, plots, video); returns the summary."""
+    run_dir = _run_dir(opts)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    trace = JointTrace(world.arm)
+    world.clock.subscribe(trace)
+    if video is not None:
+        video.path = run_dir / VIDEO
+        world.clock.subscribe(video)
+    progress = ProgressLine(opts.config.max_steps)
+    with RunRecorder(run_dir, layout) as recorder:
+        result, failure = _explore_and_servo(
+            world.arm, source, layout, opts, [recorder, progress, *observers], goal
+        )
+        progress.close()
+        summary = _summary(opts, result, failure, world.arm, layout, goal, world.clock)
+        if truth is not None:  # the automatic pick knows where the tracked point truly is
+            summary["true_final_error_px"], summary["true_final_depth_error_m"] = truth()
+        extra = []
+        if video is not None:
+            video.close(run_dir / GIF)
+            extra = [VIDEO, GIF] if video.frames_written else []
+        recorder.finish(summary, *_plan(result, goal), goal, trace, extra)
+    return _report(summary, run_dir)
+
+
 def _geometric(opts: DemoOptions) -> dict:
     spec = EpisodeSpec(
         scene=opts.scene,
@@ -266,21 +306,9 @@ def _geometric(opts: DemoOptions) -> dict:
     )
     print(
         f"uvs demo: geometric WAM ({', '.join(world.arm.joint_names)}), {opts.cameras} "
-        f"camera(s), seed {opts.seed}, "
-        f"goal {np.round(goal, 1).tolist()}"
+        f"camera(s), seed {opts.seed}, goal {np.round(goal, 1).tolist()}"
     )
-    run_dir = _run_dir(opts)
-    trace = JointTrace(world.arm)
-    world.clock.subscribe(trace)
-    progress = ProgressLine(opts.config.max_steps)
-    with RunRecorder(run_dir, world.layout) as recorder:
-        result, failure = _explore_and_servo(
-            world.arm, world.sensor, world.layout, opts, [recorder, progress], goal
-        )
-        progress.close()
-        summary = _summary(opts, result, failure, world.arm, world.layout, goal, world.clock)
-        recorder.finish(summary, *_plan(result, goal), goal, trace)
-    return _report(summary, run_dir)
+    return _record(opts, world, world.sensor, world.layout, goal)
 
 
 def _mujoco(opts: DemoOptions) -> dict:
@@ -302,40 +330,19 @@ def _mujoco(opts: DemoOptions) -> dict:
     layout = run.source.layout
     print(
         f"uvs demo: MuJoCo WAM ({', '.join(world.arm.joint_names)}), {opts.cameras} "
-        f"RGB{'-D' if opts.depth else ''}"
-        f" camera(s), tracker {opts.tracker}, seed {opts.seed}, goal "
-        f"{np.round(run.goal, 3).tolist()}"
+        f"RGB{'-D' if opts.depth else ''} camera(s), tracker {opts.tracker}, seed {opts.seed},"
+        f" goal {np.round(run.goal, 3).tolist()}"
     )
-    run_dir = _run_dir(opts)
-    run_dir.mkdir(parents=True, exist_ok=True)
-    trace = JointTrace(world.arm)
-    world.clock.subscribe(trace)
     observers: list = [] if gui is None else [gui]
     video = None
     if opts.tracker != "privileged":
-        video = VideoRecorder(run_dir / VIDEO, run.source, layout, gui=gui)
-        world.clock.subscribe(video)
+        video = VideoRecorder(Path(VIDEO), run.source, layout, gui=gui)
         observers.append(video)
-    progress = ProgressLine(opts.config.max_steps)
-    with RunRecorder(run_dir, layout) as recorder:
-        result, failure = _explore_and_servo(
-            world.arm, run.source, layout, opts, [recorder, progress, *observers], run.goal
-        )
-        progress.close()
-        summary = _summary(opts, result, failure, world.arm, layout, run.goal, world.clock)
-        if selection is None:  # the automatic pick knows where the tracked point truly is
-            true_px, true_depth = run.true_errors()
-            summary["true_final_error_px"], summary["true_final_depth_error_m"] = (
-                true_px,
-                true_depth,
-            )
-        extra = []
-        if video is not None:
-            video.close(run_dir / GIF)
-            extra = [VIDEO, GIF] if video.frames_written else []
-        recorder.finish(summary, *_plan(result, run.goal), run.goal, trace, extra)
-    world.close()
-    return _report(summary, run_dir)
+    truth = run.true_errors if selection is None and not opts.target else None
+    try:
+        return _record(opts, world, run.source, layout, run.goal, observers, video, truth)
+    finally:
+        world.close()
 
 
 def _gui_selection(world, spec):  # noqa: ANN001, ANN202

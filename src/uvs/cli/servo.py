@@ -6,22 +6,14 @@ import argparse
 from pathlib import Path
 
 from uvs.cli.config import load_config
-from uvs.cli.demo import DemoOptions, run_demo
+from uvs.cli.demo import DemoOptions, add_display_arguments, run_demo
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     parser = sub.add_parser("servo", help="run the servo pipeline from a TOML configuration")
     parser.add_argument("--config", type=Path, required=True, help="a TOML file (see examples/)")
     parser.add_argument("--out", type=Path, default=Path("runs"), help="where the run folder goes")
-    display = parser.add_mutually_exclusive_group()
-    display.add_argument(
-        "--gui",
-        dest="gui",
-        action="store_true",
-        default=False,
-        help="pick the tracked region and target in a window (mujoco world)",
-    )
-    display.add_argument("--headless", dest="gui", action="store_false")
+    add_display_arguments(parser, default=False)
     parser.set_defaults(func=run)
 
 

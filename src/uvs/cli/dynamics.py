@@ -1,0 +1,131 @@
+"""``uvs dynamics collect|train|evaluate``: record joint states, fit a torque model, score it."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from uvs.robots import wam4, wam7
+
+ROBOTS = {"wam7": wam7, "wam4": wam4}
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    parser = sub.add_parser("dynamics", help="data-driven inverse dynamics of the WAM")
+    commands = parser.add_subparsers(dest="dynamics_command", required=True)
+
+    collect = commands.add_parser("collect", help="record an excitation to a JSON dataset")
+    collect.add_argument("out", help="dataset file (.json or .json.gz)")
+    collect.add_argument("--source", choices=("sim", "ros"), default="sim")
+    collect.add_argument("--excitation", choices=("setpoints", "fourier"), default="setpoints")
+    collect.add_argument("--count", type=int, default=1000, help="set-points")
+    collect.add_argument("--joint", type=int, default=None, help="move only this joint (1-7)")
+    collect.add_argument("--spread", type=float, default=0.25, help="std / half range")
+    collect.add_argument("--seconds", type=float, default=120.0, help="Fourier / ROS duration")
+    collect.add_argument("--seed", type=int, default=0)
+    collect.add_argument("--robot", choices=sorted(ROBOTS), default="wam7")
+    collect.set_defaults(func=run_collect)
+
+    train = commands.add_parser("train", help="fit a model on datasets (split by segment)")
+    train.add_argument("datasets", nargs="+")
+    train.add_argument("--model", default="hybrid", help="mean, linear, physics, mlp, ...")
+    train.add_argument("--out", required=True, help="model file (.json; networks add .pt)")
+    train.add_argument("--split", choices=("segment", "shuffled"), default="segment")
+    train.add_argument("--seed", type=int, default=0)
+    train.add_argument("--robot", choices=sorted(ROBOTS), default="wam7")
+    train.set_defaults(func=run_train)
+
+    evaluate = commands.add_parser("evaluate", help="score a saved model on datasets")
+    evaluate.add_argument("model")
+    evaluate.add_argument("datasets", nargs="+")
+    evaluate.add_argument("--plot", default=None, help="PNG of predicted vs measured torque")
+    evaluate.add_argument("--robot", choices=sorted(ROBOTS), default="wam7")
+    evaluate.set_defaults(func=run_evaluate)
+
+
+def run_collect(args: argparse.Namespace) -> int:
+    from uvs.dynamics.dataset import save_dataset
+    from uvs.dynamics.excitation import fourier_trajectory, gaussian_setpoints
+
+    robot = ROBOTS[args.robot]()
+    rng = np.random.default_rng(args.seed)
+    joint = None if args.joint is None else robot.joint_index(args.joint)
+    points = gaussian_setpoints(robot, rng, args.count, spread=args.spread, joint=joint)
+    if args.source == "ros":
+        from uvs.dynamics.recording import record_ros
+        from uvs.ros.wam_client import WamClient
+
+        client = WamClient(robot, range(robot.dof))
+
+        def drive() -> None:
+            for q in points:
+                client.move_to(q)
+
+        data = record_ros(robot, args.seconds, drive=drive)
+    else:
+        from uvs.dynamics.plant import SimulatedWam
+        from uvs.dynamics.recording import record_fourier, record_setpoints
+
+        wam = SimulatedWam(robot)
+        if args.excitation == "fourier":
+            traj = fourier_trajectory(robot, rng)
+            data = record_fourier(wam, traj, args.seconds, rng=rng, progress=True)
+        else:
+            data = record_setpoints(wam, points, rng=rng, progress=True)
+    path = save_dataset(data, args.out)
+    print(f"{path}: {len(data)} samples, {data.time[-1]:.1f} s")
+    return 0
+
+
+def _samples(paths: list[str], robot):
+    from uvs.dynamics.dataset import load_dataset
+    from uvs.dynamics.samples import samples_from
+
+    return [samples_from(load_dataset(p, robot)) for p in paths]
+
+
+def run_train(args: argparse.Namespace) -> int:
+    from uvs.dynamics.evaluation import run_trial, segment_split, shuffled_split
+    from uvs.dynamics.models import save_model
+    from uvs.dynamics.samples import Samples
+
+    robot = ROBOTS[args.robot]()
+    parts = _samples(args.datasets, robot)
+    samples = Samples.concat(parts)
+    rng = np.random.default_rng(args.seed)
+    if args.split == "segment":
+        split = segment_split([len(p) for p in parts], rng)
+    else:
+        split = shuffled_split(len(samples), rng)
+    trial, model = run_trial(args.model, robot, samples, split, args.seed, progress=True)
+    path = save_model(model, args.out)
+    m = trial.scores["test"]
+    print(
+        f"{path}: {args.model} test range-NRMSE {m.nrmse.mean():.2f} % "
+        f"({args.split} split; per joint {np.round(m.nrmse, 2).tolist()})"
+    )
+    return 0
+
+
+def run_evaluate(args: argparse.Namespace) -> int:
+    from uvs.dynamics.dataset import load_dataset
+    from uvs.dynamics.evaluation import Metrics, plot_prediction
+    from uvs.dynamics.models import load_model
+    from uvs.dynamics.samples import samples_from
+
+    robot = ROBOTS[args.robot]()
+    model = load_model(args.model, robot)
+    for i, path in enumerate(args.datasets):
+        data = load_dataset(path, robot)
+        s = samples_from(data)
+        predicted = model.predict(s)
+        m = Metrics.of(predicted, s.torques())
+        print(
+            f"{path}: range-NRMSE {m.nrmse.mean():.2f} % | per joint NRMSE "
+            f"{np.round(m.nrmse, 2).tolist()} RMSE {np.round(m.rmse, 3).tolist()} N m "
+            f"nMSE {np.round(m.nmse, 2).tolist()} %"
+        )
+        if args.plot and i == 0:
+            plot_prediction(data.time, s.torques(), {model.kind: predicted}, args.plot)
+    return 0
