@@ -27,6 +27,12 @@ if not MASTER:  # pragma: no cover
     pytest.skip("rosmaster not installed (Debian python3-rosmaster)", allow_module_level=True)
 
 pytestmark = pytest.mark.ros
+PHYSICS = ("kinematic", "mujoco")
+# Tolerances of the MuJoCo WAM (PID-held joints, a velocity loop with a filter) and of the exact
+# kinematic arm
+# (still: drift of a held joint, locked: locked joints' deviation, travel: extra travel while
+# the hold engages), in rad.
+SLACK = {"kinematic": (1e-6, 1e-6, 0.0), "mujoco": (1e-4, 5e-3, 0.01)}
 
 
 def _free_port() -> int:
@@ -80,9 +86,10 @@ def ros_env(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, str]
                 os.environ[k] = v
 
 
-def _start_node(namespace: str) -> subprocess.Popen:
+def _start_node(namespace: str, physics: str = "kinematic", *extra: str) -> subprocess.Popen:
     return subprocess.Popen(
-        [sys.executable, "-m", "uvs.cli.main", "ros", "sim-wam", "--namespace", namespace],
+        [sys.executable, "-m", "uvs.cli.main", "ros", "sim-wam", "--namespace", namespace]
+        + ["--physics", physics, *extra],
         env={**os.environ},
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
@@ -99,19 +106,30 @@ def _stop(proc: subprocess.Popen) -> None:
         proc.wait()
 
 
-@pytest.fixture(scope="module")
-def sim_wam(ros_env: dict[str, str]) -> Iterator[str]:
-    node = _start_node("/wam")
-    yield "/wam"
+@pytest.fixture(scope="module", params=PHYSICS)
+def sim_wam(request: pytest.FixtureRequest, ros_env: dict[str, str]) -> Iterator[str]:
+    """The simulated wam_node on ``/<physics>/wam`` (MuJoCo's camera on ``/mujoco/camera``)."""
+    physics = request.param
+    node = _start_node(f"/{physics}/wam", physics, "--camera-namespace", f"/{physics}/camera")
+    yield physics
     _stop(node)
 
 
 @pytest.fixture(scope="module")
-def client(sim_wam: str):
+def ros_node(ros_env: dict[str, str]) -> None:
+    """This process as a ROS node (once: rospy cannot re-initialise)."""
+    rospy = import_ros("rospy")
+    if not rospy.core.is_initialized():
+        rospy.init_node("uvs_tests", anonymous=True, disable_signals=True)
+
+
+@pytest.fixture(scope="module")
+def client(sim_wam: str, ros_node: None):
     from uvs.robots import wam7
     from uvs.ros.wam_client import WamClient
 
-    arm = WamClient(wam7(), (0, 1, 3), namespace=sim_wam, connect_timeout=20.0)
+    arm = WamClient(wam7(), (0, 1, 3), namespace=f"/{sim_wam}/wam", connect_timeout=30.0)
+    arm.physics = sim_wam
     yield arm
     arm.close()
 
@@ -156,8 +174,9 @@ def test_joint_move_moves_the_arm(client) -> None:  # noqa: ANN001
     client.move_to(goal)
     np.testing.assert_allclose(client.joint_positions(), goal, atol=2e-3)
     full = client._full_positions()
+    _, locked, _ = SLACK[client.physics]
     np.testing.assert_allclose(
-        np.delete(full, [0, 1, 3]), np.delete(client.locked, [0, 1, 3]), atol=1e-6
+        np.delete(full, [0, 1, 3]), np.delete(client.locked, [0, 1, 3]), atol=locked
     )  # locked joints stay put
 
 
@@ -169,7 +188,8 @@ def test_velocity_command_moves_at_the_commanded_rate(client) -> None:  # noqa: 
     client.stop()
     # ~0.1 rad over 1 s of streaming (first message applied as zero, ramp of 0.01 s)
     assert 0.06 < moved[1] < 0.13
-    assert abs(moved[0]) < 1e-3 and abs(moved[2]) < 1e-3
+    _, locked, _ = SLACK[client.physics]
+    assert abs(moved[0]) < max(locked, 1e-3) and abs(moved[2]) < max(locked, 1e-3)
 
 
 def test_wrong_length_joint_move_is_refused(client) -> None:  # noqa: ANN001
@@ -179,7 +199,43 @@ def test_wrong_length_joint_move_is_refused(client) -> None:  # noqa: ANN001
     with pytest.raises(rospy.ServiceException, match="7 numbers"):
         client._joint_move([0.0, 0.0, 0.0])
     time.sleep(0.2)
-    np.testing.assert_allclose(client._full_positions(), before, atol=1e-6)
+    still = SLACK[client.physics][0]
+    np.testing.assert_allclose(client._full_positions(), before, atol=still)
+
+
+def test_efforts_are_the_commanded_torques(client) -> None:  # noqa: ANN001
+    """MuJoCo: gravity compensation holds the arm up; the kinematic arm has no torques."""
+    rospy = import_ros("rospy")
+    from sensor_msgs.msg import JointState
+
+    msg = rospy.wait_for_message(f"{client.ns}/joint_states", JointState, timeout=5.0)
+    assert msg.name == [f"wam_j{i}" for i in range(1, 8)] and len(msg.effort) == 7
+    assert (np.max(np.abs(msg.effort)) > 1.0) == (client.physics == "mujoco")
+
+
+@pytest.mark.parametrize("sim_wam", ["mujoco"], indirect=True)
+def test_camera_topics_match_a_direct_render(client) -> None:  # noqa: ANN001
+    """The sim camera's frames equal a render of the same state here (depth within its noise)."""
+    from uvs.ros.camera_topics import RosCamera
+    from uvs.ros.sim_mujoco import mujoco_wam
+
+    client.stop()
+    time.sleep(0.3)  # at rest, so the frame and the joint states show the same state
+    frame = RosCamera("/mujoco/camera", timeout=20.0).read()
+    direct = mujoco_wam(0)  # the node's world: same scene, cube and target ball
+    try:
+        direct.world.arm.data.qpos[:] = client._full_positions()
+        expected = direct.world.camera("center").read()
+    finally:
+        direct.world.close()
+    assert frame.intrinsics == expected.intrinsics and frame.rgb.shape == (480, 640, 3)
+    assert np.abs(frame.rgb.astype(int) - expected.rgb).mean() < 1.0
+    valid = np.isfinite(frame.depth) & np.isfinite(expected.depth)
+    assert valid.mean() > 0.2  # the floor and the arm; the background is out of range
+    assert (np.isfinite(frame.depth) == np.isfinite(expected.depth)).mean() > 0.98
+    # two draws of noise 1 mm x z^2 (median |difference| ~ 0.95 sigma) and 1 mm quantisation
+    z = expected.depth[valid]
+    assert np.median(np.abs(frame.depth[valid] - z) / (0.001 * z**2 + 0.001)) < 1.5
 
 
 def test_client_rejects_bad_commands(client) -> None:  # noqa: ANN001
@@ -209,7 +265,10 @@ def test_killed_client_makes_the_node_hold(client, tmp_path: Path) -> None:  # n
     script = tmp_path / "victim.py"
     script.write_text(KILLED_CLIENT)
     victim = subprocess.Popen(
-        [sys.executable, str(script), "/wam"], env={**os.environ}, stdout=subprocess.PIPE, text=True
+        [sys.executable, str(script), client.ns],
+        env={**os.environ},
+        stdout=subprocess.PIPE,
+        text=True,
     )
     try:
         assert victim.stdout.readline().strip() == "streaming"
@@ -225,9 +284,11 @@ def test_killed_client_makes_the_node_hold(client, tmp_path: Path) -> None:  # n
         victim.kill()
     # after its last message (<= one 50 Hz client period before the kill) the arm moves
     # 0.2 rad/s for at most 0.3 s + one 2 ms control period; plus our state's age (< 20 ms)
-    assert 0.0 <= q_after - q_kill <= 0.2 * (0.3 + 0.002 + 0.02 + 0.02)
+    # (MuJoCo: plus the stop from 0.2 rad/s under the position PID)
+    still, _, travel = SLACK[client.physics]
+    assert 0.0 <= q_after - q_kill <= 0.2 * (0.3 + 0.002 + 0.02 + 0.02) + travel
     assert q_after - q_kill > 0.2 * 0.25  # it did keep going until the timeout
-    assert abs(q_later - q_after) < 1e-6  # and holds
+    assert abs(q_later - q_after) < still  # and holds
 
 
 def test_stale_joint_states_stop_the_client(ros_env: dict[str, str]) -> None:
@@ -279,7 +340,7 @@ def test_depth_and_camera_info_conversions() -> None:
     assert intrinsics_from_info(camera_info(i, None, "cam")) == i
 
 
-def test_camera_topics_round_trip(client) -> None:  # noqa: ANN001
+def test_camera_topics_round_trip(ros_node: None) -> None:
     """A frame published in realsense2_camera's names comes back equal (depth to 1 mm)."""
     from skimage import data
 

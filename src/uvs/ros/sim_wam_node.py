@@ -11,6 +11,8 @@ from __future__ import annotations
 import logging
 import threading
 import time
+from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -22,6 +24,9 @@ from uvs.ros.messages import load
 from uvs.sim.clock import SimClock
 from uvs.sim.geometric import SimArm
 
+if TYPE_CHECKING:
+    from uvs.sim.mujoco.world import MujocoArm
+
 log = logging.getLogger(__name__)
 
 STREAM_TIMEOUT = 0.3  # s without a real-time command before the node holds
@@ -29,10 +34,20 @@ STREAM_TIMEOUT = 0.3  # s without a real-time command before the node holds
 
 class SimWamNode:
     """Serves ``namespace``/{joint_states, pose, jnt_vel_cmd, jnt_pos_cmd, joint_move, go_home,
-    hold_joint_pos, gravity_comp} for a simulated arm, paced to wall time."""
+    hold_joint_pos, gravity_comp} for a simulated arm (every joint active), paced to wall time.
 
-    def __init__(self, robot: RobotDescription, arm: SimArm, namespace: str = "/wam"):
+    ``efforts`` gives the commanded torques published as joint_states' effort (zeros without).
+    """
+
+    def __init__(
+        self,
+        robot: RobotDescription,
+        arm: SimArm | MujocoArm,
+        namespace: str = "/wam",
+        efforts: Callable[[], np.ndarray] | None = None,
+    ):
         self.robot, self.arm, self.ns = robot, arm, namespace.rstrip("/")
+        self.efforts = efforts or (lambda: np.zeros(robot.dof))
         self.clock: SimClock = arm.clock
         self.lock = threading.Lock()
         self.mode = "hold"  # hold, idle, velocity, position, move
@@ -155,7 +170,7 @@ class SimWamNode:
         stamp = self._rospy.Time.now()
         js = self._joint_state
         js.header.stamp, js.position, js.velocity = stamp, q.tolist(), qdot.tolist()
-        js.effort = [0.0] * self.robot.dof  # a kinematic arm has no torques
+        js.effort = self.efforts().tolist()
         self.pub_joints.publish(js)
         T = self.arm.subset.chain.fk(self.arm.subset.expand(q))
         pose = self._pose

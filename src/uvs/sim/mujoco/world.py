@@ -53,10 +53,19 @@ class MujocoArm:
 
     Locked joints are held at the scene's values by the position PID. ``violations`` counts
     velocity commands above a joint's speed limit (clipped) and ticks in which the controller
-    had to brake a joint before its limit, as ``SimArm`` counts its own limit events.
+    had to brake a joint before its limit, as ``SimArm`` counts its own limit events. With
+    ``steps=False`` the arm is a second view (other active joints) of a controller that another
+    arm already steps on the clock.
     """
 
-    def __init__(self, subset: ActiveSubset, controller: WamController, clock: SimClock):
+    def __init__(
+        self,
+        subset: ActiveSubset,
+        controller: WamController,
+        clock: SimClock,
+        *,
+        steps: bool = True,
+    ):
         self.subset, self.controller, self.clock = subset, controller, clock
         self.model, self.data = controller.model, controller.data
         self.dof = subset.dof
@@ -68,7 +77,8 @@ class MujocoArm:
         self._clipped = 0
         self._history: deque[tuple[float, np.ndarray]] = deque(maxlen=int(2.0 / clock.period) + 2)
         self._history.append((clock.now(), self.data.qpos.copy()))
-        clock.subscribe(self._step)
+        if steps:
+            clock.subscribe(self._step)
 
     @property
     def violations(self) -> int:
@@ -76,6 +86,13 @@ class MujocoArm:
 
     def joint_positions(self) -> np.ndarray:
         return self.data.qpos[list(self.active_joints)].copy()
+
+    def joint_velocities(self) -> np.ndarray:
+        return self.data.qvel[list(self.active_joints)].copy()
+
+    def joint_torques(self) -> np.ndarray:
+        """This tick's commanded torques (gravity compensation included), as wam_node's effort."""
+        return self.data.ctrl[list(self.active_joints)].copy()
 
     def position_at(self, t: float) -> np.ndarray:
         """Active joint positions at an earlier time ``t`` (as ``SimArm.position_at``)."""

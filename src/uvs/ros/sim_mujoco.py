@@ -1,0 +1,146 @@
+"""The MuJoCo WAM and its RealSense-like camera behind ROS (``uvs ros sim-wam --physics mujoco``).
+
+The world is the demo's (``uvs.experiments.vision``: 3-DOF scene, textured hand cube, one RGB-D
+camera); the wam_node sees every joint. The camera renders in its own thread from a private
+copy of the state (copied under the node's lock, rendered outside it), so the 500 Hz loop is
+blocked only for the copy.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from dataclasses import dataclass
+
+from uvs.experiments.vision import VisionSpec, auto_selection, vision_world
+from uvs.robots import ActiveSubset
+from uvs.ros.camera_topics import CameraPublisher
+from uvs.ros.sim_wam_node import SimWamNode
+from uvs.ros.task import Task, publish_task
+from uvs.sim.mujoco.camera import OffscreenRenderer, RGBDCamera
+from uvs.sim.mujoco.world import CAMERA_SETS, MujocoArm, MujocoWorld
+
+log = logging.getLogger(__name__)
+
+CAMERA = CAMERA_SETS[1][0]
+FRAME_ID = "camera_color_optical_frame"
+
+
+@dataclass
+class MujocoWam:
+    """The demo world, a view of its arm with every joint active, and the pick a user would make."""
+
+    world: MujocoWorld
+    arm: MujocoArm
+    task: Task
+
+
+def mujoco_wam(seed: int = 0) -> MujocoWam:
+    """The MuJoCo WAM of demo episode ``seed``: the 3-DOF scene's start, cube face and goal."""
+    world = vision_world(VisionSpec(), seed)
+    selection, _ = auto_selection(world, seed)
+    robot = world.scene.robot()
+    every_joint = ActiveSubset(robot, range(robot.dof), locked=world.scene.start)
+    arm = MujocoArm(every_joint, world.arm.controller, world.clock, steps=False)
+    return MujocoWam(world, arm, Task(selection.regions[0], selection.goal))
+
+
+class _Snapshot:
+    """The simulation time of the copied state (the private camera's clock)."""
+
+    def __init__(self) -> None:
+        self.time = 0.0
+
+    def now(self) -> float:
+        return self.time
+
+    def sleep(self, seconds: float) -> None:
+        raise NotImplementedError("a snapshot clock does not advance")
+
+
+class SimRealSense:
+    """Publishes ``world``'s camera on realsense2_camera's topics at ``rate`` Hz of wall time."""
+
+    def __init__(
+        self,
+        world: MujocoWorld,
+        lock: threading.Lock,
+        namespace: str = "/camera",
+        rate: float = 30.0,
+        camera: str = CAMERA,
+    ):
+        self.world, self.lock, self.rate, self.camera = world, lock, rate, camera
+        self.publisher = CameraPublisher(namespace, frame_id=FRAME_ID)
+        self.frames = 0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="sim-realsense", daemon=True)
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=5.0)
+
+    def _run(self) -> None:
+        import mujoco  # after uvs.sim.mujoco, which picks the OpenGL backend
+
+        world, source = self.world, self.world.arm.data
+        k = world.pinholes[self.camera].intrinsics
+        renderer = OffscreenRenderer(world.arm.model, k.width, k.height)  # this thread's GL
+        data, clock = mujoco.MjData(world.arm.model), _Snapshot()
+        camera = RGBDCamera(
+            renderer,
+            data,
+            self.camera,
+            world.pinholes[self.camera],
+            clock,
+            rng=world.camera_rngs[self.camera],
+            **world.camera_options,
+        )
+        next_frame = time.perf_counter()
+        try:
+            while not self._stop.is_set():
+                with self.lock:
+                    data.qpos[:], data.mocap_pos[:] = source.qpos, source.mocap_pos
+                    clock.time = world.clock.now()
+                mujoco.mj_forward(world.arm.model, data)  # camera poses too (mj_camlight)
+                self.publisher.publish(camera.read())
+                self.frames += 1
+                next_frame += 1.0 / self.rate
+                delay = next_frame - time.perf_counter()
+                if delay > 0:
+                    self._stop.wait(delay)
+                elif delay < -0.5:  # far behind: drop the backlog
+                    next_frame = time.perf_counter()
+        except Exception:  # a dead camera thread must say why
+            log.exception("the simulated camera stopped")
+        finally:
+            renderer.close()
+
+
+class MujocoWamNode:
+    """The simulated wam_node over the MuJoCo WAM, its camera thread and the latched task."""
+
+    def __init__(
+        self,
+        seed: int = 0,
+        namespace: str = "/wam",
+        camera_namespace: str = "/camera",
+        camera_rate: float = 30.0,
+    ):
+        self.sim = mujoco_wam(seed)
+        arm = self.sim.arm
+        self.node = SimWamNode(arm.subset.robot, arm, namespace, efforts=arm.joint_torques)
+        self.camera = SimRealSense(self.sim.world, self.node.lock, camera_namespace, camera_rate)
+        self._task = publish_task(self.sim.task)
+
+    def spin(self, duration: float | None = None) -> None:
+        """Serve in real time until ROS shuts down (or ``duration`` seconds); then clean up."""
+        self.camera.start()
+        try:
+            self.node.spin(duration)
+        finally:
+            self.camera.stop()
+            self.sim.world.close()
