@@ -463,3 +463,66 @@ def test_pick_then_run_to_the_target_under_the_gui(x_env):
     np.testing.assert_allclose(selection.region[0], tool, atol=2)
     assert result.reason == "reached", result
     assert gui.record is not None and gui.record.step == result.steps
+
+
+@needs_x
+@needs_render
+@pytest.mark.slow
+def test_uvs_demo_gui_end_to_end(xvfb_display, tmp_path):
+    """``uvs demo --gui``: xdotool presses c, clicks the cube face's corners and the target,
+    starts; the run finishes; a screenshot shows the target overlay where it projects."""
+    import json
+    import sys
+    from pathlib import Path
+
+    from uvs.experiments.vision import VisionSpec, auto_selection, vision_world
+    from uvs.interface.overlay import TARGET_COLOR
+
+    world = vision_world(VisionSpec(depth=False), 0)
+    selection, _ = auto_selection(world, 0)
+    corners, goal = selection.regions[0], selection.goal
+    world.close()
+    env = {**__import__("os").environ, "DISPLAY": xvfb_display, "QT_QPA_PLATFORM": "xcb"}
+    uvs = Path(sys.executable).with_name("uvs")
+    demo = subprocess.Popen(
+        [str(uvs), "demo", "--gui", "--no-depth", "--seed", "0", "--out", str(tmp_path)],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    x = Xdo(xvfb_display, "uvs demo: camera center")
+    try:
+        x.key("c")
+        for corner in corners:
+            time.sleep(0.3)
+            x.click(*corner)
+        time.sleep(0.3)
+        x.click(*goal)
+        time.sleep(0.3)
+        x.key("Return")
+        target_seen = False
+        for _ in range(40):  # look at the running window for the target overlay
+            time.sleep(1.0)
+            if demo.poll() is not None:
+                break
+            x._id = None  # the run may show a new window after the pick
+            try:
+                origin = x.origin()
+            except (KeyError, TimeoutError):
+                continue
+            shot = x.screenshot()
+            u, v = np.round(goal + origin).astype(int)
+            ring = shot[v - 12 : v + 13, u - 12 : u + 13].reshape(-1, 3)
+            if np.any(np.all(np.abs(ring.astype(int) - TARGET_COLOR) < 40, axis=1)):
+                target_seen = True
+                break
+        out, _ = demo.communicate(timeout=300)
+    finally:
+        demo.kill()
+    assert target_seen, "no target overlay at the clicked goal"
+    (run,) = tmp_path.iterdir()
+    summary = json.loads((run / "summary.json").read_text())
+    assert demo.returncode == 0, out[-2000:]
+    assert summary["success"] and summary["cameras"] == 1 and summary["depth"] is False
+    np.testing.assert_allclose(summary["goal"], goal, atol=1.5)  # the clicked pixel
