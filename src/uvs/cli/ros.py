@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import signal
 
 from uvs.errors import ParameterError
 from uvs.robots import wam4, wam7
@@ -30,6 +31,42 @@ def register(sub: argparse._SubParsersAction) -> None:
     sim.add_argument("--seed", type=int, default=0, help="the demo episode (cube pick, goal)")
     sim.add_argument("--duration", type=float, default=None, help="stop after SECONDS")
     sim.set_defaults(func=run_sim_wam)
+    _register_servo(nodes)
+
+
+def _register_servo(nodes: argparse._SubParsersAction) -> None:
+    from uvs.cli.demo import add_servo_arguments
+
+    servo = nodes.add_parser(
+        "servo",
+        help="the UVS node: track on the camera topics, explore, servo the WAM (headless)",
+        description="Without --real the region and target default to the pick the simulated "
+        "system latches on /uvs_sim/task; with --real (a real wam_node and realsense2_camera, "
+        "nothing privileged) give --region and --target.",
+    )
+    servo.add_argument("--real", action="store_true", help="a real robot: no simulated pick")
+    servo.add_argument("--robot", choices=sorted(ROBOTS), default="wam7")
+    servo.add_argument("--joints", type=int, nargs="+", default=[0, 1, 3], help="0-based")
+    servo.add_argument("--namespace", default="/wam")
+    servo.add_argument("--camera-namespace", default="/camera")
+    servo.add_argument("--tracker", default="esm", help="a uvs tracker name (esm, lmes, ic, ...)")
+    servo.add_argument("--depth", action=argparse.BooleanOptionalAction, default=True)
+    servo.add_argument(
+        "--region", type=float, nargs="+", metavar="PX", help="u v, or 4 corners u1 v1 ... u4 v4"
+    )
+    servo.add_argument("--target", type=float, nargs="+", metavar="Y", help="goal u v [z]")
+    servo.add_argument("--delta", type=float, default=0.15, help="exploratory motion (rad)")
+    servo.add_argument("--stale-after", type=float, default=0.5, help="data age limit (s)")
+    servo.add_argument("--connect-timeout", type=float, default=20.0, help="seconds")
+    add_servo_arguments(servo)
+    servo.set_defaults(func=run_servo)
+
+
+def _interrupt_on_signals() -> None:
+    """SIGINT and SIGTERM end a node as Ctrl-C does, even when started in the background (where
+    SIGINT is ignored): its ``finally`` blocks stop the arm and the threads."""
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, signal.default_int_handler)
 
 
 def run_sim_wam(args: argparse.Namespace) -> int:
@@ -41,6 +78,7 @@ def run_sim_wam(args: argparse.Namespace) -> int:
     if not 0 < args.camera_rate <= 90:
         raise ParameterError("camera-rate", args.camera_rate, "0 < rate <= 90 frames per second")
     check_master()
+    _interrupt_on_signals()
     rospy = import_ros("rospy")
     rospy.init_node("wam_node", disable_signals=True)
     robot = ROBOTS[args.robot]()
@@ -60,3 +98,68 @@ def run_sim_wam(args: argparse.Namespace) -> int:
     finally:
         rospy.signal_shutdown("done")
     return 0
+
+
+def servo_settings(args: argparse.Namespace):  # noqa: ANN201 (uvs.ros.uvs_node.UvsSettings)
+    """Validated settings of ``uvs ros servo`` (nothing connects or moves before)."""
+    from uvs.cli.demo import servo_config
+    from uvs.errors import positive
+    from uvs.ros.task import Task
+    from uvs.ros.uvs_node import UvsSettings
+    from uvs.tracking import make_tracker
+
+    if (args.region is None) != (args.target is None):
+        raise ParameterError("region", args.region, "--region and --target together")
+    if args.real and args.region is None:
+        raise ParameterError("region", None, "--region and --target with --real")
+    make_tracker(args.tracker)  # an unknown name fails here
+    robot = ROBOTS[args.robot]()
+    if not args.joints or any(not 0 <= j < robot.dof for j in args.joints):
+        raise ParameterError("joints", args.joints, f"joint indices in 0..{robot.dof - 1}")
+    return UvsSettings(
+        robot=robot,
+        joints=tuple(args.joints),
+        wam_namespace=args.namespace,
+        camera_namespace=args.camera_namespace,
+        tracker=args.tracker,
+        depth=args.depth,
+        task=None if args.region is None else Task(args.region, args.target),
+        servo=servo_config(args),
+        delta=positive("delta", args.delta),
+        stale_after=positive("stale-after", args.stale_after),
+        connect_timeout=positive("connect-timeout", args.connect_timeout),
+    )
+
+
+def run_servo(args: argparse.Namespace) -> int:
+    from uvs.cli.demo import ProgressLine
+    from uvs.ros.uvs_node import STOPS, run_uvs
+
+    settings = servo_settings(args)
+    _interrupt_on_signals()
+    print(
+        f"uvs ros servo: {settings.robot.name} joints {list(settings.joints)} on "
+        f"{settings.wam_namespace}, camera {settings.camera_namespace}, tracker "
+        f"{settings.tracker}",
+        flush=True,
+    )
+    progress = ProgressLine(settings.servo.max_steps)
+    try:
+        result = run_uvs(settings, [progress])
+    except STOPS as exc:
+        print(f"uvs ros servo: stopped: {exc}", flush=True)
+        return 1
+    except KeyboardInterrupt:
+        print("uvs ros servo: interrupted", flush=True)
+        return 1
+    finally:
+        progress.close()
+    status = "reached" if result.success else f"FAILED ({result.reason})"
+    depth = result.final_depth_error
+    print(
+        f"uvs ros servo: {status} in {result.steps} steps, final error "
+        f"{result.final_image_error:.2f} px"
+        + ("" if depth is None else f", {depth * 1e3:.1f} mm in depth"),
+        flush=True,
+    )
+    return 0 if result.success else 1

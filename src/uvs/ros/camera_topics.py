@@ -136,6 +136,17 @@ class RosCamera:
             self._depth is not None or not self._want_depth
         )
 
+    def wait_for_frame(self, newer_than: float | None, timeout: float) -> float | None:
+        """Wait until a colour frame stamped after ``newer_than`` arrives: its stamp, or None."""
+
+        def stamp() -> float:
+            return self._color[1].header.stamp.to_sec()
+
+        with self._lock:
+            if self._lock.wait_for(lambda: newer_than is None or stamp() > newer_than, timeout):
+                return stamp()
+        return None
+
     def read(self) -> Frame:
         with self._lock:
             (arrived, color), depth = self._color, self._depth
