@@ -4,6 +4,10 @@ from __future__ import annotations
 
 import argparse
 import signal
+import sys
+import tempfile
+import time
+from pathlib import Path
 
 from uvs.errors import ParameterError
 from uvs.robots import wam4, wam7
@@ -32,6 +36,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     sim.add_argument("--duration", type=float, default=None, help="stop after SECONDS")
     sim.set_defaults(func=run_sim_wam)
     _register_servo(nodes)
+    up = nodes.add_parser(
+        "up",
+        help="the whole simulated system on loopback: rosmaster, sim wam_node + camera, UVS node",
+    )
+    up.add_argument("--address", default="127.0.0.1", help="bind and advertise (ROS_IP)")
+    up.add_argument("--port", type=int, default=11311, help="master port (0: a free one)")
+    up.add_argument("--ros-home", type=Path, default=None, help="logs (default: a temp folder)")
+    up.add_argument("--seed", type=int, default=0, help="the demo episode (cube pick, goal)")
+    up.add_argument("--tracker", default="esm")
+    up.add_argument("--no-servo", dest="servo", action="store_false", help="master + sim only")
+    up.add_argument("--duration", type=float, default=None, help="stop after SECONDS")
+    up.set_defaults(func=run_up)
 
 
 def _register_servo(nodes: argparse._SubParsersAction) -> None:
@@ -163,3 +179,48 @@ def run_servo(args: argparse.Namespace) -> int:
         flush=True,
     )
     return 0 if result.success else 1
+
+
+def run_up(args: argparse.Namespace) -> int:
+    from uvs.ros.launch import RosSystem, free_port
+    from uvs.tracking import make_tracker
+
+    make_tracker(args.tracker)
+    if not 0 <= args.port <= 65535:
+        raise ParameterError("port", args.port, "0 .. 65535")
+    port = args.port or free_port(args.address)
+    home = args.ros_home or Path(tempfile.mkdtemp(prefix="uvs-ros-"))
+    _interrupt_on_signals()
+    deadline = None if args.duration is None else time.monotonic() + args.duration
+    with RosSystem(args.address, port, home) as system:
+        try:
+            return _up(system, args, deadline)
+        except KeyboardInterrupt:
+            print("uvs ros up: interrupted; stopping", flush=True)
+            return 130
+        finally:
+            print(f"uvs ros up: stopped; logs in {home}", flush=True)
+
+
+def _up(system, args: argparse.Namespace, deadline: float | None) -> int:  # noqa: ANN001
+    system.start_master()
+    print(f"uvs ros up: master {system.uri} (ROS_IP={system.address}), logs in {system.home}")
+    sim = system.start_uvs("sim-wam", ["sim-wam", "--seed", str(args.seed)])
+    nodes = {"sim-wam": sim}
+    ready = "/camera/color/image_raw"
+    if args.servo:
+        nodes["servo"] = system.start_uvs("servo", ["servo", "--tracker", args.tracker], sys.stdout)
+        ready = "/uvs/tracked_point"  # advertised once the UVS node has its camera
+    shown = False
+    while deadline is None or time.monotonic() < deadline:
+        for name, process in nodes.items():
+            if process.poll() is not None:
+                if name == "servo":
+                    return process.returncode
+                print(f"uvs ros up: {name} exited ({process.returncode}); see {system.home}")
+                return 1
+        if not shown and system.advertised(ready):
+            print(system.graph(), flush=True)
+            shown = True
+        time.sleep(0.2)
+    return 0
