@@ -2,7 +2,8 @@
 
 Every tick the torque is the active controller's output, clipped to the reference's torque
 limits (libbarrett's ``control_signal_limit``), plus gravity compensation computed from the
-model, clipped to the motors' peak torque (the model's actuator range):
+model (and an optional ``feedforward`` torque of the references), clipped to the motors' peak
+torque (the model's actuator range):
 
 - *position*: joint PID on the set-point (``move_to`` trapezoid, then hold);
 - *velocity*: joint velocity PID followed by a first-order low-pass filter (libbarrett's
@@ -16,6 +17,7 @@ limit (each such intervention is counted in ``limit_interventions``).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Literal
 
 import mujoco
@@ -30,6 +32,8 @@ VELOCITY_CUTOFF = (180.0, 180.0, 56.0, 56.0, 10.0, 30.0, 3.0)
 FEEDBACK_CUTOFF = 180.0
 
 Mode = Literal["idle", "position", "velocity"]
+# Optional model torque added to gravity compensation: f(q_ref, qd_ref) -> torques (N m).
+FeedForward = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 
 def _clip(x: np.ndarray, limit: np.ndarray) -> np.ndarray:
@@ -71,6 +75,7 @@ class WamController:
         velocity_timeout: float = 0.3,
         brake_accel: float = 2.0,
         limit_margin: float = 0.02,
+        feedforward: FeedForward | None = None,
     ):
         if robot.position_gains is None or robot.velocity_gains is None:
             raise ParameterError(
@@ -98,6 +103,7 @@ class WamController:
         self.limit_interventions = 0
         self.peak_torque = model.actuator_ctrlrange[:, 1].copy()
         self.control = np.zeros(self.dof)  # this tick's controller torque, before gravity
+        self.feedforward = feedforward
         self.hold()
 
     # --- references -----------------------------------------------------------------------
@@ -176,7 +182,11 @@ class WamController:
             self._integral[mask] = 0.0
             tau = np.where(mask, self._velocity_pid(q), tau)
         self.control = _clip(tau, self.torque_limits)
-        tau = _clip(self.control + self.gravity(q), self.peak_torque)
+        tau = self.control + self.gravity(q)
+        if self.feedforward is not None:  # reference velocity: v_ref on velocity joints
+            qd_ref = np.where(self._velocity_mask, self._v_ref, self._qd_ref)
+            tau = tau + self.feedforward(self._q_ref.copy(), qd_ref)
+        tau = _clip(tau, self.peak_torque)
         d.ctrl[:] = tau
         return tau
 
