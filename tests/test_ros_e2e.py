@@ -1,0 +1,102 @@
+"""The whole simulated system over ROS, each node its own process (``uvs ros up`` and friends)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from uvs.ros.env import RosUnavailable, import_ros
+
+try:
+    import_ros("rospy")
+    import_ros("rosgraph")
+except RosUnavailable as exc:  # pragma: no cover - depends on the machine
+    pytest.skip(f"ROS 1 not installed: {exc}", allow_module_level=True)
+if subprocess.run(["which", "rosmaster"], capture_output=True).returncode != 0:  # pragma: no cover
+    pytest.skip("rosmaster not installed (Debian python3-rosmaster)", allow_module_level=True)
+
+pytestmark = pytest.mark.ros
+
+
+def _uvs(*args: str, env: dict[str, str] | None = None, timeout: float = 30.0):  # noqa: ANN202
+    return subprocess.run(
+        [sys.executable, "-m", "uvs.cli.main", "ros", *args],
+        env={**os.environ, **(env or {})},
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+
+
+def _cache(tmp_path: Path) -> dict[str, str]:
+    return {"XDG_CACHE_HOME": str(tmp_path / "cache")}
+
+
+def test_servo_without_a_master_is_a_clear_error(tmp_path: Path) -> None:
+    from uvs.ros.launch import free_port
+
+    start = time.monotonic()
+    done = _uvs("servo", env={"ROS_MASTER_URI": f"http://127.0.0.1:{free_port()}"})
+    assert done.returncode == 2 and "no ROS master" in done.stderr
+    assert time.monotonic() - start < 15
+
+
+def test_real_settings_need_a_region_and_a_target() -> None:
+    done = _uvs("servo", "--real")
+    assert done.returncode == 2 and "--region and --target" in done.stderr
+
+
+def test_up_refuses_a_port_in_use(tmp_path: Path) -> None:
+    import socket
+
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        done = _uvs("up", "--port", str(port), "--ros-home", str(tmp_path), env=_cache(tmp_path))
+    assert done.returncode == 2 and "in use" in done.stderr
+
+
+@pytest.mark.slow
+def test_uvs_ros_up_reaches_the_target(tmp_path: Path) -> None:
+    """Master, MuJoCo wam_node + camera, UVS node (esm on the camera topics): a 3-DOF reach."""
+    done = _uvs("up", "--port", "0", "--ros-home", str(tmp_path), env=_cache(tmp_path), timeout=240)
+    out = done.stdout.replace("\r", "\n")
+    assert done.returncode == 0, out[-3000:]
+    assert "uvs ros servo: reached" in out
+    for line in (
+        "/wam/jnt_vel_cmd [wam_msgs/RTJointVel]  /uvs_servo -> /wam_node",
+        "/wam/joint_states [sensor_msgs/JointState]  /wam_node -> /uvs_servo",
+        "/camera/color/image_raw [sensor_msgs/Image]  /wam_node -> /uvs_servo",
+        "/uvs/tracked_point [geometry_msgs/PointStamped]  /uvs_servo",
+        "/wam/joint_move  (/wam_node)",
+    ):
+        assert line in out
+    assert "stopped; logs in" in out
+
+
+@pytest.mark.slow
+def test_stale_joint_states_stop_the_uvs_node(tmp_path: Path) -> None:
+    """The wam_node dies mid-run: the UVS node stops and says why (no trace)."""
+    from uvs.ros.launch import RosSystem, free_port
+
+    with RosSystem("127.0.0.1", free_port(), tmp_path) as system:
+        system.env.update(_cache(tmp_path))
+        system.start_master()
+        sim = system.start_uvs("sim-wam", ["sim-wam"])
+        servo = system.start_uvs("servo", ["servo"], subprocess.PIPE)
+        deadline = time.monotonic() + 60
+        while not system.advertised("/uvs/tracked_point"):  # tracking: exploring now
+            assert time.monotonic() < deadline and servo.poll() is None
+            time.sleep(0.2)
+        time.sleep(1.0)
+        sim.kill()
+        out, _ = servo.communicate(timeout=30)
+    text = out.decode()
+    assert servo.returncode == 1
+    assert "uvs ros servo: stopped: joint_states are" in text and "Traceback" not in text
