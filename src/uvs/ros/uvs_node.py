@@ -97,13 +97,35 @@ class UvsSettings:
     connect_timeout: float = 20.0  # s
 
 
-def run_uvs(
-    settings: UvsSettings, observers: Sequence[Observer] = (), node_name: str = "uvs_servo"
-) -> ServoResult:
-    """Connect, start the tracker on the task's region, explore the Jacobian and servo.
+@dataclass
+class UvsSession:
+    """A connected UVS node: the arm, the live features of the task's region and the goal."""
 
-    Raises one of :data:`STOPS` when data go stale or the features are lost before the servo
-    starts; the arm is stopped in every case.
+    settings: UvsSettings
+    arm: WamClient
+    features: LiveFeatures
+    goal: np.ndarray
+
+    def run(self, observers: Sequence[Observer] = ()) -> ServoResult:
+        """Explore the Jacobian, then servo to the goal (the arm is stopped in every case)."""
+        s = self.settings
+        try:
+            J0 = explore_jacobian(self.arm, self.features, s.delta)
+            log.info("initial Jacobian %s", J0.tolist())
+            servo = Servo(self.arm, self.features, self.features.layout, s.servo, observers)
+            return servo.run(self.goal, J0)
+        finally:
+            self.arm.stop()
+
+    def close(self) -> None:
+        self.features.close()
+        self.arm.close()
+
+
+def connect(settings: UvsSettings, node_name: str = "uvs_servo") -> UvsSession:
+    """Join the master, reach the arm and the camera, start the tracker on the task's region.
+
+    Raises one of :data:`STOPS` when something does not answer in time.
     """
     s = settings
     check_master()
@@ -117,7 +139,6 @@ def run_uvs(
         stale_after=s.stale_after,
         connect_timeout=s.connect_timeout,
     )
-    live = None
     try:
         camera = RosCamera(
             s.camera_namespace, depth=s.depth, timeout=s.connect_timeout, stale_after=s.stale_after
@@ -126,12 +147,19 @@ def run_uvs(
         tracked = TrackedFeatures([camera], [make_tracker(s.tracker)], depth=s.depth)
         goal = tracked.layout.check_target(task.target, "target")
         tracked.initialize([task.region])
-        live = LiveFeatures(tracked, camera)
-        log.info("tracking %s with %s; goal %s", task.region.tolist(), s.tracker, goal.tolist())
-        J0 = explore_jacobian(arm, live, s.delta)
-        log.info("initial Jacobian %s", J0.tolist())
-        return Servo(arm, live, live.layout, s.servo, observers).run(goal, J0)
-    finally:
-        if live is not None:
-            live.close()
+    except BaseException:
         arm.close()
+        raise
+    log.info("tracking %s with %s; goal %s", task.region.tolist(), s.tracker, goal.tolist())
+    return UvsSession(s, arm, LiveFeatures(tracked, camera), goal)
+
+
+def run_uvs(
+    settings: UvsSettings, observers: Sequence[Observer] = (), node_name: str = "uvs_servo"
+) -> ServoResult:
+    """:func:`connect`, then :meth:`UvsSession.run`; everything is released afterwards."""
+    session = connect(settings, node_name)
+    try:
+        return session.run(observers)
+    finally:
+        session.close()
