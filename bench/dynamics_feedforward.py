@@ -58,7 +58,7 @@ def main() -> None:
         cells = " ".join(f"{1000 * v:6.2f}" for v in e.rms)
         print(
             f"  {name:<8} {cells}  mean {1000 * e.mean_rms:6.2f}  "
-            f"({100 * (1 - e.mean_rms / base):+.0f} % vs none)"
+            f"({100 * (1 - e.mean_rms / base):.0f} % lower than none)"
         )
 
     print(f"\nVelocity-mode servo, 3-DOF scene, {args.episodes} episodes:")

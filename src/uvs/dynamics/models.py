@@ -26,6 +26,12 @@ FORMAT = "uvs-dynamics-model/1"
 CHUNK = 2500  # samples per regressor block (keeps the einsums in cache)
 
 
+def strided(samples: Samples, limit: int) -> Samples:
+    """At most ``limit`` evenly strided samples (all of them when there are fewer)."""
+    stride = max(1, -(-len(samples) // limit))
+    return samples if stride == 1 else samples.take(np.arange(0, len(samples), stride))
+
+
 class TorqueModel(ABC):
     """Predicts joint torques (N, dof) from joint states (q, qdot[, qddot])."""
 
@@ -130,7 +136,7 @@ class PhysicsModel(TorqueModel):
     kind = "physics"
 
     def __init__(
-        self, robot: RobotDescription, coulomb_width: float = 0.01, max_samples: int = 200_000
+        self, robot: RobotDescription, coulomb_width: float = 0.01, max_samples: int = 100_000
     ):
         super().__init__(robot)
         self.coulomb_width = positive("coulomb_width", coulomb_width)
@@ -162,8 +168,7 @@ class PhysicsModel(TorqueModel):
 
     def fit(self, train: Samples, val: Samples, seed: int = 0, progress: bool = False):
         self._check(train)
-        stride = max(1, -(-len(train) // self.max_samples))
-        sub = train.take(np.arange(0, len(train), stride))
+        sub = strided(train, self.max_samples)
         tau = sub.torques()
         scale = 1.0 / np.maximum(tau.std(axis=0), 1e-9)
         R = np.zeros((0, self.size + 1))

@@ -4,7 +4,9 @@
 - ``mlp_acc``: the same with qddot as input too (21 inputs);
 - ``hybrid``: the physics baseline plus an ``mlp_acc`` trained on its residual.
 
-Inputs and targets are standardised with training statistics; training stops early when the
+Training uses at most ``max_samples`` evenly strided training samples (400 Hz neighbours are
+nearly duplicates; striding keeps every part of the trajectories). Inputs and targets are
+standardised with training statistics; training stops early when the
 validation loss has not improved for ``patience`` epochs and keeps the best weights. All
 randomness (initialisation, batch order) comes from a ``torch.Generator`` seeded by ``fit``.
 """
@@ -20,7 +22,7 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
-from uvs.dynamics.models import PhysicsModel, TorqueModel
+from uvs.dynamics.models import PhysicsModel, TorqueModel, strided
 from uvs.dynamics.samples import Samples
 from uvs.errors import ParameterError, positive
 from uvs.robots import RobotDescription
@@ -62,30 +64,27 @@ class MLPModel(TorqueModel):
         batch: int = 1024,
         max_epochs: int = 150,
         patience: int = 10,
+        max_samples: int = 300_000,
     ):
         super().__init__(robot)
-        for name, value in (("hidden", hidden), ("batch", batch), ("max_epochs", max_epochs)):
+        sizes = (("hidden", hidden), ("batch", batch), ("max_epochs", max_epochs))
+        for name, value in (*sizes, ("patience", patience), ("max_samples", max_samples)):
             if not isinstance(value, int) or value < 1:
                 raise ParameterError(name, value, "an integer >= 1")
-        if not isinstance(patience, int) or patience < 1:
-            raise ParameterError("patience", patience, "an integer >= 1")
-        self.hidden, self.batch, self.max_epochs, self.patience = (
-            hidden,
-            batch,
-            max_epochs,
-            patience,
-        )
+        self.hidden, self.batch, self.max_epochs = hidden, batch, max_epochs
+        self.patience, self.max_samples = patience, max_samples
         self.lr = positive("lr", lr)
         self.inputs = INPUTS[self.kind]
         self.net = _Net(len(self.inputs) * robot.dof, hidden, robot.dof)
         self.history: list[float] = []
 
     def config(self) -> dict[str, Any]:
-        keys = ("hidden", "lr", "batch", "max_epochs", "patience")
+        keys = ("hidden", "lr", "batch", "max_epochs", "patience", "max_samples")
         return {k: getattr(self, k) for k in keys}
 
     def fit(self, train: Samples, val: Samples, seed: int = 0, progress: bool = False):
         self._check(train)
+        train = strided(train, self.max_samples)
         g = torch.Generator().manual_seed(int(seed))
         self.net.init(g)
         x, y = _inputs(train, self.inputs), train.torques()
@@ -177,6 +176,7 @@ class HybridModel(MLPModel):
         return super().config() | {"physics": self.physics.config()}
 
     def fit(self, train: Samples, val: Samples, seed: int = 0, progress: bool = False):
+        train = strided(train, self.max_samples)
         self.physics.fit(train, val, seed)
 
         def residual(s: Samples) -> Samples:
