@@ -7,11 +7,18 @@ Both are timed in the same process on the same matrices; the ratio is the figure
 from __future__ import annotations
 
 import timeit
+from functools import partial
 
 import numpy as np
 
 from uvs.control.broyden import broyden_update
 from uvs.control.solvers import solve
+
+
+def control_step(J: np.ndarray, e: np.ndarray, dq: np.ndarray, dy: np.ndarray, method: str) -> None:
+    """One UVS control step: Broyden update, then solve J dq = e."""
+    J1, _ = broyden_update(J, dq, dy)
+    solve(J1, e, method)
 
 
 def main() -> None:
@@ -23,15 +30,9 @@ def main() -> None:
         dq = rng.normal(0, 0.05, dof)
         dy = J @ dq + rng.normal(0, 0.5, 4)
         for method in ("pinv", "qr", "svd", "dls"):
-
-            def step(method: str = method) -> None:
-                J1, _ = broyden_update(J, dq, dy)
-                solve(J1, e, method)
-
-            def baseline() -> None:
-                np.linalg.lstsq(J, e, rcond=None)
-
             n = 2000
+            step = partial(control_step, J, e, dq, dy, method)
+            baseline = partial(np.linalg.lstsq, J, e, rcond=None)
             ours = np.median(timeit.repeat(step, number=n, repeat=7)) / n * 1e6
             base = np.median(timeit.repeat(baseline, number=n, repeat=7)) / n * 1e6
             print(f"{dof:>3}  {method:<6} {ours:>14.1f} {base:>11.1f} {ours / base:>6.2f}")

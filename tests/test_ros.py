@@ -91,9 +91,8 @@ def _start_node(namespace: str, physics: str = "kinematic", *extra: str) -> subp
         [sys.executable, "-m", "uvs.cli.main", "ros", "sim-wam", "--namespace", namespace]
         + ["--physics", physics, *extra],
         env={**os.environ},
-        stdout=subprocess.PIPE,
+        stdout=subprocess.DEVNULL,  # never read: a pipe could fill and block the node
         stderr=subprocess.STDOUT,
-        text=True,
     )
 
 

@@ -10,12 +10,12 @@ import argparse
 import logging
 import sys
 
-from uvs.cli import demo, experiment, ros, servo, sim, track
+from uvs.cli import demo, dynamics, experiment, ros, servo, sim, track
 from uvs.control.jacobian import DegenerateJacobianError
 from uvs.errors import ConfigError, ParameterError
 from uvs.ros.env import RosUnavailable
 
-COMMANDS = (demo, experiment, servo, sim, track, ros)
+COMMANDS = (demo, experiment, servo, sim, track, ros, dynamics)
 
 
 def build_parser() -> argparse.ArgumentParser:
