@@ -484,22 +484,26 @@ def test_uvs_demo_gui_end_to_end(xvfb_display, tmp_path):
     world.close()
     env = {**__import__("os").environ, "DISPLAY": xvfb_display, "QT_QPA_PLATFORM": "xcb"}
     uvs = Path(sys.executable).with_name("uvs")
+    out_dir, log_path = tmp_path / "runs", tmp_path / "demo.log"
+    log = log_path.open("w")  # a file, not a pipe: a full pipe would block the demo
     demo = subprocess.Popen(
-        [str(uvs), "demo", "--gui", "--no-depth", "--seed", "0", "--out", str(tmp_path)],
+        [str(uvs), "demo", "--gui", "--no-depth", "--seed", "0", "--out", str(out_dir)],
         env=env,
-        stdout=subprocess.PIPE,
+        stdout=log,
         stderr=subprocess.STDOUT,
         text=True,
     )
     x = Xdo(xvfb_display, "uvs demo: camera center")
     try:
+        x.id  # noqa: B018 (waits until the window is mapped)
+        time.sleep(1.0)
         x.key("c")
         for corner in corners:
-            time.sleep(0.3)
+            time.sleep(0.5)
             x.click(*corner)
-        time.sleep(0.3)
+        time.sleep(0.5)
         x.click(*goal)
-        time.sleep(0.3)
+        time.sleep(0.5)
         x.key("Return")
         target_seen = False
         for _ in range(40):  # look at the running window for the target overlay
@@ -517,11 +521,13 @@ def test_uvs_demo_gui_end_to_end(xvfb_display, tmp_path):
             if np.any(np.all(np.abs(ring.astype(int) - TARGET_COLOR) < 40, axis=1)):
                 target_seen = True
                 break
-        out, _ = demo.communicate(timeout=300)
+        demo.wait(timeout=600)
     finally:
         demo.kill()
+        log.close()
+    out = log_path.read_text()
     assert target_seen, "no target overlay at the clicked goal"
-    (run,) = tmp_path.iterdir()
+    (run,) = out_dir.iterdir()
     summary = json.loads((run / "summary.json").read_text())
     assert demo.returncode == 0, out[-2000:]
     assert summary["success"] and summary["cameras"] == 1 and summary["depth"] is False
