@@ -97,6 +97,7 @@ class Servo:
         self.config = config or ServoConfig()
         self.observers = list(observers)
         self.jacobian_model = jacobian_model
+        self._weights = self._row_weights()
 
     def run(self, goal: np.ndarray, jacobian: np.ndarray | None) -> ServoResult:
         """Servo to ``goal`` starting from the estimate ``jacobian`` (ignored with a model).
@@ -169,7 +170,7 @@ class Servo:
         step: int,
     ) -> StepRecord:
         """One sub-reach: solve, execute, measure, update J; reported to the observers."""
-        cfg, weights = self.config, self._row_weights()
+        cfg, weights = self.config, self._weights
         if self.jacobian_model is not None:
             J = self.jacobian_model(q)
         solution = solve(
