@@ -29,6 +29,19 @@ def test_the_world_implements_the_protocols():
     assert w.layout.size == 6
 
 
+@pytest.mark.parametrize("name", ["3dof", "3dof-near"])
+def test_the_hand_box_faces_the_camera_rig_at_the_start(name):
+    sc = scene(name)
+    w = MujocoWorld.build(sc, hand="box")
+    geom = w.arm.model.geom("object").id
+    centre, R = w.arm.data.geom_xpos[geom], w.arm.data.geom_xmat[geom].reshape(3, 3)
+    toward = np.asarray(sc.rig_center) - centre
+    np.testing.assert_allclose(R[:, 0], toward / np.linalg.norm(toward), atol=1e-6)
+    # still a rotation, and the box's centre is the scene's marker
+    np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-9)
+    np.testing.assert_allclose(centre, w.sensor.point(w.arm.joint_positions()), atol=1e-9)
+
+
 def test_privileged_sensor_sees_the_model_point():
     w = _world(depth=True)
     w.arm.move_to(w.arm.joint_positions() + np.array([0.2, 0.1, -0.2]))

@@ -6,8 +6,10 @@ import cv2
 import numpy as np
 import pytest
 
+from uvs.geometry import PinholeCamera
+from uvs.sim.scenes import REALSENSE_640
 from uvs.tracking.am import SSD, ZNCC
-from uvs.tracking.regions import CANONICAL
+from uvs.tracking.regions import CANONICAL, region_center
 from uvs.tracking.ssm import SSMS, homography, project, quad_homography
 
 RNG = np.random.default_rng(0)
@@ -75,3 +77,23 @@ def test_zncc_is_gain_bias_invariant_and_ssd_is_not():
         1.0
     )
     assert ssd.similarity(changed, values) < ssd.min_score
+
+
+def test_region_center_is_where_a_planar_squares_centre_projects():
+    """Seen in perspective, a square's centre lands on its image's diagonals, not on the image's
+    area centroid (the servo's point feature must be the former)."""
+    camera = PinholeCamera.look_at([0.6, -0.5, 0.3], [0.0, 0.0, 0.0], REALSENSE_640)
+    square = np.array([[-0.1, -0.1, 0.0], [0.1, -0.1, 0.0], [0.1, 0.1, 0.0], [-0.1, 0.1, 0.0]])
+    corners, _ = camera.project(square)
+    centre, _ = camera.project(np.zeros((1, 3)))
+    np.testing.assert_allclose(region_center(corners), centre[0], atol=1e-9)
+    assert np.linalg.norm(centroid_of_area(corners) - centre[0]) > 0.3
+    np.testing.assert_allclose(region_center(corners[:1]), corners[0])
+
+
+def centroid_of_area(corners: np.ndarray) -> np.ndarray:
+    """The polygon's centre of mass (shoelace), computed independently."""
+    x, y = corners.T
+    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    cross = x * yn - xn * y
+    return np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (3.0 * cross.sum())

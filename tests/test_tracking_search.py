@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 import pytest
 from tracking_helpers import SQUARE, corner_error, moved, picture
 
 from uvs.tracking import make_tracker
+from uvs.tracking.regions import region_center
 
 SHIFT = np.array([[2.0, -1.5], [3.0, 1.0], [1.0, 2.5], [-1.5, 1.0]])  # a small homography
 METHODS = [
@@ -31,11 +33,40 @@ def test_search_recovers_known_warp(name, options, ssm, picture_name):
     if ssm == "affine":  # an affine motion: the 4th corner follows the other three
         shift[2] = shift[1] + shift[3] - shift[0]
     frame, truth = moved(image, SQUARE, shift)
-    tracker = make_tracker(name, am="ncc", ssm=ssm, **options)
+    # the whole region is template here (inset 0): the corners themselves are measured
+    tracker = make_tracker(name, am="ncc", ssm=ssm, inset=0.0, **options)
     tracker.initialize(image, SQUARE)
     state = tracker.update(frame)
     assert state.ok
     assert corner_error(state.corners, truth) < 0.1
+
+
+def _object_on_new_background() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A textured square on grey, then the square moved by SHIFT next to a bright/dark bar
+    (an object picked by its corners passing in front of scenery): (first, frame, truth)."""
+    grey = cv2.cvtColor(picture("coffee"), cv2.COLOR_RGB2GRAY)
+    mask = np.zeros(grey.shape, np.uint8)
+    cv2.fillConvexPoly(mask, SQUARE.astype(np.int32), 255)
+    first = np.where(mask > 0, grey, 128).astype(np.uint8)
+    moved_object, truth = moved(first, SQUARE, SHIFT)
+    moved_mask, _ = moved(mask, SQUARE, SHIFT)
+    background = np.full_like(grey, 128)
+    background[:, 303:320], background[:, 320:340] = 255, 0
+    return first, np.where(moved_mask > 127, moved_object, background).astype(np.uint8), truth
+
+
+@pytest.mark.parametrize("name", ["esm", "ic"])
+def test_default_inset_keeps_the_border_background_out_of_the_template(name):
+    first, frame, truth = _object_on_new_background()
+    errors = {}
+    for inset in (0.0, None):  # None: the default
+        options = {} if inset is None else {"inset": inset}
+        tracker = make_tracker(name, **options)
+        tracker.initialize(first, SQUARE)
+        state = tracker.update(frame)
+        errors[inset] = np.linalg.norm(state.center - region_center(truth))
+    assert errors[None] < 0.05  # the object's centre, unmoved by the new background
+    assert errors[0.0] > 0.1  # sampling up to the border lets the bar pull the region
 
 
 @pytest.mark.parametrize("ssm", ["affine", "homography"])

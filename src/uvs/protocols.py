@@ -96,7 +96,7 @@ class TrackState:
     """What a tracker reports each frame."""
 
     corners: np.ndarray  # (4, 2) float pixels, or (1, 2) for a point tracker
-    center: np.ndarray  # (2,) centre of mass of the tracked region (the servo's point feature)
+    center: np.ndarray  # (2,) the region's centre, see tracking.regions (the servo's feature)
     ok: bool  # False when the tracker has lost the target
     score: float  # appearance similarity (higher is better; tracker-specific scale)
 

@@ -65,7 +65,7 @@ class DemoOptions:
     tracker: str = "esm"
     gui: bool = False
     target: tuple[float, ...] | None = None
-    scene: str | ServoScene = "3dof"
+    scene: str | ServoScene = "3dof-near"
     delta: float = 0.15
 
 

@@ -27,7 +27,7 @@ from uvs.tracking import make_tracker
 class VisionSpec:
     """A 3-DOF reach seen by ``cameras`` rendered cameras (with depth features if ``depth``)."""
 
-    scene: str | ServoScene = "3dof"
+    scene: str | ServoScene = "3dof-near"
     cameras: int = 1
     depth: bool = True
     tracker: str = "lmes"  # or "privileged": the true projection with pixel noise

@@ -69,6 +69,16 @@ _WRIST = ((-0.6, 0.6), (-0.6, 0.6), (-0.8, 0.8))
 SCENES = {
     "2dof": ServoScene("2dof", (1, 3), _START, (_Q2, _Q4)),
     "3dof": ServoScene("3dof", (0, 1, 3), _START, (_Q1, _Q2, _Q4)),
+    # The same reach with the cameras 1.5 m from the workspace centre (the far rig's ~2.2 m
+    # shrinks the hand's 10 cm marker to 30 px): the real-vision experiments and the demo.
+    "3dof-near": ServoScene(
+        "3dof-near",
+        (0, 1, 3),
+        _START,
+        (_Q1, _Q2, _Q4),
+        rig_center=(1.4, -1.2, 0.75),
+        rig_target=(0.5, 0.0, 0.45),
+    ),
     "4dof": ServoScene("4dof", (0, 1, 2, 3), _START_TILTED, (_Q1, _Q2, _Q3, _Q4)),
     "7dof": ServoScene("7dof", tuple(range(7)), _START_TILTED, (_Q1, _Q2, _Q3, _Q4, *_WRIST)),
 }

@@ -41,6 +41,7 @@ class RegistrationParams:
     """Parameters of registration trackers (MTF's names and defaults where MTF has them)."""
 
     resolution: int = 50  # sampling grid resolution x resolution
+    inset: float = 0.1  # the grid covers the region shrunk by this fraction per side (0: all)
     max_iterations: int = 30
     epsilon: float = 1e-4  # stop when the summed squared corner motion is below this (px^2)
     levels: int = 1  # pyramid levels (1 = no pyramid)
@@ -61,6 +62,7 @@ class RegistrationParams:
 
     def __post_init__(self) -> None:
         _integer("resolution", self.resolution, 4, 150)
+        in_range("inset", self.inset, 0.0, 0.4)
         _integer("max_iterations", self.max_iterations, 1, 1000)
         in_range("epsilon", self.epsilon, 0.0, 1e3)
         _integer("levels", self.levels, 1, 6)
@@ -107,7 +109,7 @@ def _search(
     if name in iterative:
         return iterative[name](model, p.max_iterations, p.epsilon)
     if name == "pf":
-        coarse = Model(model.ssm, model.am, p.pf_resolution)
+        coarse = Model(model.ssm, model.am, p.pf_resolution, p.inset)
         return ParticleFilter(coarse, rng, p.particles, p.pf_iterations, p.pf_sigma)
     if name == "pffc":
         return Cascade([_search("pf", model, p, rng), _search("fc", model, p, rng)])
@@ -140,7 +142,7 @@ def make_tracker(
             )
     params = RegistrationParams(**options)  # type: ignore[arg-type]
     appearance = make_am(am)
-    model = Model(make_ssm(ssm), appearance, params.resolution)
+    model = Model(make_ssm(ssm), appearance, params.resolution, params.inset)
     search = build_search(name, model, params, np.random.default_rng(params.seed))
     min_score = appearance.min_score if params.min_score is None else params.min_score
     return RegistrationTracker(search, min_score, params.blur_sigma, params.point_size)

@@ -14,17 +14,20 @@ from uvs.tracking.ssm import StateSpaceModel, homogeneous, project_homogeneous
 
 @dataclass(frozen=True)
 class Model:
-    """SSM x AM on a ``resolution`` x ``resolution`` grid spanning the unit square."""
+    """SSM x AM on a ``resolution`` x ``resolution`` grid spanning the unit square, or with
+    ``inset`` > 0 the square shrunk by that fraction on every side (the grid then stays off the
+    region's border, where clicked corners of an object put background)."""
 
     ssm: StateSpaceModel
     am: SSD | ZNCC
     resolution: int = 50
+    inset: float = 0.0
     grid: np.ndarray = field(init=False, repr=False)  # (N, 2)
     columns: np.ndarray = field(init=False, repr=False)  # (3, N) homogeneous grid
     ssm_jacobian: np.ndarray = field(init=False, repr=False)  # at p = 0, (2, n, N)
 
     def __post_init__(self) -> None:
-        axis = np.linspace(-0.5, 0.5, self.resolution)
+        axis = np.linspace(-0.5 + self.inset, 0.5 - self.inset, self.resolution)
         gx, gy = np.meshgrid(axis, axis)
         grid = np.stack([gx.ravel(), gy.ravel()], axis=1)
         object.__setattr__(self, "grid", grid)

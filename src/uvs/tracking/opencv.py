@@ -21,7 +21,7 @@ import numpy as np
 from uvs.errors import ParameterError, choice
 from uvs.protocols import Frame, TrackState
 from uvs.tracking.images import bgr_uint8, frame_array, grey_float, grey_uint8
-from uvs.tracking.regions import centroid, parse_region, quad_problem, square_around
+from uvs.tracking.regions import parse_region, quad_problem, region_center, square_around
 from uvs.tracking.ssm import homography, project, quad_homography
 
 
@@ -44,7 +44,7 @@ def _state(points: np.ndarray, ok: bool, score: float, width: int, height: int) 
         ok = ok and quad_problem(points, width, height) is None
     else:
         ok = ok and bool(np.all(np.isfinite(points)))
-    return TrackState(points, centroid(points), bool(ok), float(score))
+    return TrackState(points, region_center(points), bool(ok), float(score))
 
 
 class LKTracker:

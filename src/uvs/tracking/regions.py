@@ -1,4 +1,4 @@
-"""Tracked regions: validation of corners and points, quadrilateral centroid, failure geometry.
+"""Tracked regions: validation of corners and points, region centre, failure geometry.
 
 A region is four corners (in order around the quadrilateral) or one point. Corner ``i`` of a
 region corresponds to corner ``i`` of the canonical unit square :data:`CANONICAL`, centred on the
@@ -73,14 +73,14 @@ def square_around(point: np.ndarray, side: float, width: int, height: int) -> np
     return corners
 
 
-def centroid(corners: np.ndarray) -> np.ndarray:
-    """Centre of mass of the polygon ``corners`` (k, 2); the point itself for k = 1."""
-    if len(corners) < 3:
+def region_center(corners: np.ndarray) -> np.ndarray:
+    """The centre of a region (k, 2): for 4 corners the intersection of the diagonals, which is
+    where the centre of a planar square lands under any perspective view (the area centroid is
+    not); the mean otherwise, and for a degenerate quadrilateral."""
+    if len(corners) != 4:
         return corners.mean(axis=0)
-    x, y = corners[:, 0], corners[:, 1]
-    xn, yn = np.roll(x, -1), np.roll(y, -1)
-    cross = x * yn - xn * y
-    area = cross.sum() / 2.0
-    if abs(area) < 1e-12:
+    a, b, c, d = np.hstack([corners, np.ones((4, 1))])
+    x = np.cross(np.cross(a, c), np.cross(b, d))
+    if abs(x[2]) < 1e-12:
         return corners.mean(axis=0)
-    return np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (6.0 * area)
+    return x[:2] / x[2]

@@ -10,7 +10,7 @@ import numpy as np
 from uvs.protocols import Frame, TrackState
 from uvs.tracking.images import frame_array, region_image
 from uvs.tracking.model import corners
-from uvs.tracking.regions import centroid, parse_region, quad_problem, square_around
+from uvs.tracking.regions import parse_region, quad_problem, region_center, square_around
 from uvs.tracking.search import SearchMethod
 from uvs.tracking.ssm import quad_homography
 
@@ -72,4 +72,4 @@ class RegistrationTracker:
             self._H = H
         else:
             log.debug("lost: %s", problem or f"score {score:.3f} < {self.min_score}")
-        return TrackState(quad, centroid(quad), ok, score)
+        return TrackState(quad, region_center(quad), ok, score)

@@ -99,8 +99,9 @@ def _add_link_shapes(body: ET.Element, i: int, a: float, d: float) -> None:
         )
 
 
-def _add_hand(tool: ET.Element, marker: np.ndarray, hand: str) -> None:
-    """A palm on the flange and the tracked object at ``marker`` (tool frame)."""
+def _add_hand(tool: ET.Element, marker: np.ndarray, hand: str, hand_rotation: np.ndarray) -> None:
+    """A palm on the flange and the tracked object at ``marker`` (tool frame), turned by
+    ``hand_rotation`` (the box's axes in the tool frame)."""
     palm_end = max(0.02, float(marker[2]) - 0.05)
     ET.SubElement(
         tool,
@@ -135,6 +136,7 @@ def _add_hand(tool: ET.Element, marker: np.ndarray, hand: str) -> None:
             name="object",
             type="box",
             pos=_fmt(marker),
+            quat=_quat(hand_rotation),
             size=_fmt(BOX_SIZE),
             material="pattern",
         )
@@ -153,6 +155,7 @@ def _add_robot(
     dynamics: JointDynamics,
     marker: np.ndarray,
     hand: str,
+    hand_rotation: np.ndarray,
 ) -> None:
     ET.SubElement(
         parent, "geom", type="cylinder", fromto="0 0 -0.8 0 0 -0.12", size="0.09", material="joint"
@@ -200,7 +203,7 @@ def _add_robot(
         quat=_quat(R_prev),
     )
     ET.SubElement(tool, "site", name="tool", size="0.01")
-    _add_hand(tool, marker, hand)
+    _add_hand(tool, marker, hand, hand_rotation)
 
 
 def _add_props(world: ET.Element) -> None:
@@ -317,12 +320,14 @@ def mjcf(
     *,
     marker: Sequence[float] = (0.0, 0.0, 0.1),
     hand: str = "ball",
+    hand_rotation: np.ndarray | None = None,
     cameras: Mapping[str, PinholeCamera] | None = None,
     dynamics: JointDynamics | None = None,
     props: bool = True,
 ) -> str:
-    """MJCF text of ``robot`` holding the ``hand`` object at ``marker`` (tool frame), with
-    fixed ``cameras`` by name and (with ``props``) the table, pipes and target marker."""
+    """MJCF text of ``robot`` holding the ``hand`` object at ``marker`` (tool frame, its axes
+    turned by ``hand_rotation``), with fixed ``cameras`` by name and (with ``props``) the table,
+    pipes and target marker."""
     choice("hand", hand, HANDS)
     dynamics = dynamics or JointDynamics()
     dynamics.check(robot.dof)
@@ -357,7 +362,8 @@ def mjcf(
         _add_props(world)
     for name, camera in cameras.items():
         ET.SubElement(world, "camera", name=name, **_camera_attributes(camera))
-    _add_robot(world, robot, dynamics, marker, hand)
+    hand_rotation = np.eye(3) if hand_rotation is None else np.asarray(hand_rotation, float)
+    _add_robot(world, robot, dynamics, marker, hand, hand_rotation)
     actuator = ET.SubElement(root, "actuator")
     for i, name in enumerate(robot.names):
         peak = dynamics.peak_torque[i]

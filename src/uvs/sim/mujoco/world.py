@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from uvs.errors import ParameterError, choice, finite_vector
 from uvs.geometry import Intrinsics, PinholeCamera
@@ -46,6 +47,16 @@ class SiteKinematics:
         self._data.qpos[:] = q_full
         mujoco.mj_kinematics(self.model, self._data)
         return self._data.site_xpos[self._site].copy()
+
+
+def facing_rotation(scene: ServoScene, toward: np.ndarray) -> np.ndarray:
+    """The hand box's axes (tool frame) that turn its +x face to the world point ``toward`` at
+    the scene's start, as a lab mounts its marker facing the camera."""
+    subset = scene.subset()
+    T = subset.chain.fk(np.asarray(scene.start, float))
+    direction = T[:3, :3].T @ (np.asarray(toward, float) - T[:3, 3]) - subset.marker
+    rotation, _ = Rotation.align_vectors([direction], [[1.0, 0.0, 0.0]])
+    return rotation.as_matrix()
 
 
 class MujocoArm:
@@ -203,7 +214,12 @@ class MujocoWorld(SimWorld):
         }
         robot = scene.robot()
         model = build_model(
-            robot, marker=scene.marker, hand=hand, cameras=pinholes, dynamics=dynamics
+            robot,
+            marker=scene.marker,
+            hand=hand,
+            hand_rotation=facing_rotation(scene, scene.rig_center),
+            cameras=pinholes,
+            dynamics=dynamics,
         )
         data = mujoco.MjData(model)
         data.qpos[:] = scene.start
