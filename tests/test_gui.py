@@ -301,6 +301,39 @@ def test_pick_a_point_and_a_target_by_clicking(x_env, world):
 
 @needs_x
 @needs_render
+def test_pick_a_tracked_target_region_by_its_corners(x_env, world):
+    abort = threading.Event()
+    tool = marker_uv(world)
+    square = np.array([[-15.0, -15.0], [15.0, -15.0], [15.0, 15.0], [-15.0, 15.0]])
+    corners = tool + np.array([-150.0, 80.0]) + square
+    gui = TaskGUI(DeadlineCamera(world.camera("center"), abort), window="uvs target test")
+    x = Xdo(x_env, gui.window)
+
+    def user() -> None:
+        x.key("p")
+        wait_for(lambda: gui.stage == "point")
+        x.click(*tool)
+        wait_for(lambda: gui.stage == "target")
+        x.key("t")
+        wait_for(lambda: gui.stage == "target-corners")
+        for corner in corners:
+            x.click(*corner)
+        wait_for(lambda: gui.stage == "confirm")
+        x.key("Return")
+
+    done = drive(user, abort)
+    try:
+        selection = gui.pick()
+    finally:
+        gui.close()
+    done.result(timeout=TIMEOUT)
+    np.testing.assert_allclose(selection.region[0], tool, atol=2)
+    np.testing.assert_allclose(selection.target_region, corners, atol=2)
+    np.testing.assert_allclose(selection.target, corners.mean(axis=0), atol=2)  # a square
+
+
+@needs_x
+@needs_render
 def test_four_corners_degenerate_then_good(x_env, world):
     abort = threading.Event()
     gui = TaskGUI(DeadlineCamera(world.camera("center"), abort), window="uvs corners test")
@@ -387,6 +420,9 @@ def test_a_screenshot_shows_the_waypoints_where_they_project(x_env, world):
 def test_run_keys_pause_resume_and_stop(x_env, world):
     abort = threading.Event()
     gui = TaskGUI(world.camera("center"), window="uvs keys test")
+    gui.arm = world.arm
+    world.arm.command_velocity(np.array([0.2, 0.0, 0.0]))
+    assert world.arm.controller.mode == "velocity"
     x = Xdo(x_env, gui.window)
     frame = world.camera("center").read()
     view = OverlayView(step=1, phase="waypoint", image_error=3.0)
@@ -394,6 +430,8 @@ def test_run_keys_pause_resume_and_stop(x_env, world):
     def user() -> None:
         x.key("space")
         wait_for(lambda: gui.paused)
+        # pausing stopped the arm: its controller holds instead of following the velocity
+        assert world.arm.controller.mode == "position"
         x.key("space")
         wait_for(lambda: not gui.paused)
         x.key("s")

@@ -315,6 +315,37 @@ def test_servo_reaches_random_targets(mode):
     assert world.arm.violations == 0
 
 
+def test_servo_follows_a_target_source_that_moves():
+    """The goal as a source: a second arm holds the target, seen by the same cameras, and moves
+    mid-run; the servo ends on its new position and re-plans the waypoints once."""
+    world, holder = _world(noise=0.0, seed=44), _world(noise=0.0, seed=45)
+    rng = np.random.default_rng(46)
+    holder.arm.move_to(holder.sample_target(rng)[0])
+    q_moved, _ = holder.sample_target(rng)
+    plans: list[np.ndarray] = []
+
+    class MoveTheTarget:
+        def on_plan(self, _path: np.ndarray, goal: np.ndarray) -> None:
+            plans.append(goal)
+
+        def on_step(self, record) -> None:  # noqa: ANN001
+            if record.step == 3:
+                holder.arm.move_to(q_moved)
+
+    J = explore_jacobian(world.arm, world.sensor, delta=DELTA)
+    config = ServoConfig()
+    result = Servo(world.arm, world.sensor, world.layout, config, [MoveTheTarget()]).run(
+        holder.sensor, J
+    )
+    assert result.success, result
+    goal = holder.sensor.true_features(q_moved)
+    final = world.sensor.true_features(world.arm.joint_positions())
+    assert _pixel_error(goal - final, 2) <= config.success_threshold
+    assert len(plans) == 2
+    np.testing.assert_allclose(plans[-1], goal, atol=1e-9)
+    np.testing.assert_allclose(result.waypoints[-1], goal, atol=1e-9)
+
+
 def test_model_based_servo_reaches():
     world = _world(cameras=2, noise=0.5, seed=42)
     config = ServoConfig()

@@ -99,17 +99,20 @@ class Servo:
         self.jacobian_model = jacobian_model
         self._weights = self._row_weights()
 
-    def run(self, goal: np.ndarray, jacobian: np.ndarray | None) -> ServoResult:
+    def run(self, goal: np.ndarray | FeatureSource, jacobian: np.ndarray | None) -> ServoResult:
         """Servo to ``goal`` starting from the estimate ``jacobian`` (ignored with a model).
 
-        Ends on success, the step budget, divergence, lost features or a stop request; the arm
-        is stopped in every case.
+        ``goal`` is a feature vector, or a source to follow (e.g. trackers on a target region):
+        it is measured every step and the waypoints ahead move with it. Ends on success, the
+        step budget, divergence, lost features or a stop request; the arm is stopped in every
+        case.
         """
         cfg, layout = self.config, self.layout
-        goal = layout.check_target(goal, "goal")
+        target_source = goal if hasattr(goal, "measure") else None
         q, y = self.arm.joint_positions(), self.source.measure()
+        goal = self._goal(goal if target_source is None else target_source.measure())
         J = self._jacobian(q, jacobian, y.size)
-        path = waypoints(
+        planned = waypoints(
             cfg.trajectory,
             y,
             goal,
@@ -118,13 +121,21 @@ class Servo:
             uniformity=cfg.bezier_uniformity,
             direction=self._up_direction() if cfg.bezier_turn > 0 else None,
         )
-        for observer in self.observers:
-            if hasattr(observer, "on_plan"):
-                observer.on_plan(path, goal)
+        path, planned_goal, shown_goal = planned, goal, None
+        ramp = np.linspace(0.0, 1.0, len(planned))[:, None]  # the start stays, the end follows
         index, phase, growing, steps = 1, "waypoint", 0, 0
         error, reason = layout.image_error(goal - y), "step budget"
         try:
-            while not self._reached(goal - y):
+            while True:
+                if target_source is not None:
+                    goal = self._goal(target_source.measure())
+                    path = planned + ramp * (goal - planned_goal)
+                if shown_goal is None or layout.image_error(goal - shown_goal) > 1.0:
+                    self._plan(path, goal)
+                    shown_goal = goal
+                if self._reached(goal - y):
+                    reason = "reached"
+                    break
                 if steps == cfg.max_steps:
                     break
                 at_goal = index >= len(path) - 1
@@ -139,8 +150,6 @@ class Servo:
                 if growing >= cfg.divergence_steps:
                     reason = "diverged"
                     break
-            else:
-                reason = "reached"
         except FeatureLost as exc:
             reason = f"features lost: {exc}"
         except StopRequested as exc:
@@ -206,6 +215,14 @@ class Servo:
         )
         self._notify(record)
         return record
+
+    def _goal(self, goal: np.ndarray) -> np.ndarray:
+        return self.layout.check_target(goal, "goal")
+
+    def _plan(self, path: np.ndarray, goal: np.ndarray) -> None:
+        for observer in self.observers:
+            if hasattr(observer, "on_plan"):
+                observer.on_plan(path, goal)
 
     def _jacobian(self, q: np.ndarray, jacobian: np.ndarray | None, size: int) -> np.ndarray:
         if self.jacobian_model is not None:

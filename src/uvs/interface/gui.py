@@ -28,13 +28,15 @@ from uvs.interface.overlay import (
     draw_text_block,
     view_from,
 )
-from uvs.protocols import Camera, Frame, TrackState
-from uvs.tracking.regions import point_problem, quad_problem
+from uvs.protocols import Arm, Camera, Frame, TrackState
+from uvs.tracking.regions import point_problem, quad_problem, region_center
 
 PANEL_HEIGHT = 100  # px of help text below the image (clicks there are outside the image)
 ENTER_KEYS = (10, 13)
 SPACE_KEY = 32
-KEY_HELP = "p point  c 4 corners  r redo  Enter/g start  space pause  s stop  q quit"
+KEY_HELP = (
+    "p point  c 4 corners  t tracked target  r redo  Enter/g start  space pause  s stop  q quit"
+)
 
 
 @dataclass(frozen=True)
@@ -52,11 +54,13 @@ TASKS: dict[str, Task] = {
 
 @dataclass(frozen=True)
 class Selection:
-    """What the user picked: the task, the region to track and the target pixel."""
+    """What the user picked: the task, the region to track and the target pixel (with
+    ``target_region``, the centre of a second region to track: a target that may move)."""
 
     task: str
     region: np.ndarray  # (1, 2) point or (4, 2) corners, pixels
     target: np.ndarray  # (2,) pixels
+    target_region: np.ndarray | None = None  # (4, 2) corners, pixels
 
 
 class TrackedFrames(Protocol):
@@ -98,6 +102,8 @@ class TaskGUI:
         self.task = next(iter(self.tasks))
         self.record: StepRecord | None = None
         self.paused = False
+        # stopped when the user pauses: a real arm keeps its velocity while the window waits
+        self.arm: Arm | None = None
         self.message = ""  # the latest refusal, shown until the next valid input
         self._clicks: list[tuple[float, float]] = []
         self._opened = False
@@ -146,7 +152,8 @@ class TaskGUI:
 
     @property
     def stage(self) -> str:
-        """``region`` (waiting for p/c), ``point``, ``corners``, ``target`` or ``confirm``."""
+        """``region`` (waiting for p/c), ``point``, ``corners``, ``target``, ``target-corners``
+        or ``confirm``."""
         return self._stage
 
     def _reset(self) -> None:
@@ -154,6 +161,7 @@ class TaskGUI:
         self._points: list[np.ndarray] = []
         self.region: np.ndarray | None = None
         self.target: np.ndarray | None = None
+        self.target_region: np.ndarray | None = None
 
     def prompt(self) -> str:
         """What the user should do now."""
@@ -161,7 +169,8 @@ class TaskGUI:
             "region": "press p (one point) or c (4 corners) to mark the end effector",
             "point": "click the point to track on the end effector",
             "corners": f"click corner {len(self._points) + 1}/4, clockwise from top-left",
-            "target": "click the target point",
+            "target": "click the target point, or press t to track a target region",
+            "target-corners": f"click target corner {len(self._points) + 1}/4, clockwise",
             "confirm": "press Enter or g to start (r to pick again)",
         }[self._stage]
 
@@ -177,7 +186,7 @@ class TaskGUI:
             self._show(self._pick_image(frame), self._pick_lines())
             key = self._key(self.poll_ms)
             if key is not None and self._pick_key(key):
-                return Selection(self.task, self.region, self.target)
+                return Selection(self.task, self.region, self.target, self.target_region)
             height, width = frame.rgb.shape[:2]
             while self._clicks:
                 self._pick_click(np.array(self._clicks.pop(0)), width, height)
@@ -187,11 +196,15 @@ class TaskGUI:
         return [f"task: {self.task}   (choose: {names})", self.prompt(), KEY_HELP]
 
     def _pick_image(self, frame: Frame) -> np.ndarray:
-        points = np.array(self._points).reshape(-1, 2)
-        region = self.region if self.region is not None else points
-        center = region.mean(axis=0) if len(region) else None
+        clicked = np.array(self._points).reshape(-1, 2)
+        region = self.region if self.region is not None else clicked
+        center = region_center(region) if len(region) else None
         view = OverlayView(corners=region, center=center, target_uv=self.target)
-        return draw_overlay(frame.rgb, view)
+        image = draw_overlay(frame.rgb, view)
+        target = clicked if self._stage == "target-corners" else self.target_region
+        if target is not None and len(target):
+            image = draw_overlay(image, OverlayView(corners=target))
+        return image
 
     def _pick_key(self, key: str) -> bool:
         """Handle a key while picking; True when the selection is complete and confirmed."""
@@ -203,6 +216,8 @@ class TaskGUI:
         elif key in ("p", "c"):
             self._reset()
             self._stage = "point" if key == "p" else "corners"
+        elif key == "t" and self._stage == "target":
+            self._stage = "target-corners"
         elif key == "r":
             self._reset()
         elif key in ("enter", "g"):
@@ -237,8 +252,11 @@ class TaskGUI:
         self._points = []
         if problem is not None:
             self.message = f"refused: {problem}; click 4 corners again"
-            return
-        self.region, self._stage = region, "target"
+        elif self._stage == "target-corners":
+            self.target_region, self.target = region, region_center(region)
+            self._stage = "confirm"
+        else:
+            self.region, self._stage = region, "target"
 
     # -- watching the run ------------------------------------------------------------------
 
@@ -270,6 +288,8 @@ class TaskGUI:
             raise QuitRequested("quit")
         if key == "space":
             self.paused = not self.paused
+            if self.paused and self.arm is not None:
+                self.arm.stop()
 
     def watch(
         self,
