@@ -45,11 +45,12 @@ class VisionRun:
     goal: np.ndarray
     regions: list[np.ndarray]
     camera_names: tuple[str, ...]
+    target: FeatureSource | None = None  # trackers on the target regions: a goal that follows
 
     def run(self, config: ServoConfig, observers: Sequence[Observer] = ()) -> ServoResult:
         J0 = explore_jacobian(self.world.arm, self.source)
         servo = Servo(self.world.arm, self.source, self.source.layout, config, observers)
-        return servo.run(self.goal, J0)
+        return servo.run(self.goal if self.target is None else self.target, J0)
 
     def true_errors(self) -> tuple[float, float | None]:
         """Image (px) and depth (m) error of the true tracked point against the goal."""
@@ -59,10 +60,12 @@ class VisionRun:
 
 @dataclass(frozen=True)
 class Selection:
-    """What to track in each camera (a point or 4 corners) and the goal feature vector."""
+    """What to track in each camera (a point or 4 corners) and the goal feature vector; with
+    ``target_regions`` (4 corners per camera) the goal is tracked too."""
 
     regions: list[np.ndarray]
     goal: np.ndarray
+    target_regions: list[np.ndarray] | None = None
 
 
 def vision_world(spec: VisionSpec, seed: int) -> MujocoWorld:
@@ -109,12 +112,22 @@ def build_vision_run(
             rng=np.random.default_rng([seed, 2]),
         )
     else:
-        cameras = [world.camera(name) for name in names]
-        tracked = TrackedFeatures(
-            cameras, [make_tracker(spec.tracker) for _ in names], depth=spec.depth
-        )
-        tracked.initialize(selection.regions)
-        world.clock.subscribe(tracked.poll)
-        source = tracked
+        source = _tracked(world, names, spec, selection.regions)
+    target = None
+    if selection.target_regions is not None:
+        target = _tracked(world, names, spec, selection.target_regions)
     goal = source.layout.check_target(selection.goal, "target")
-    return VisionRun(world, source, truth, goal, selection.regions, names)
+    return VisionRun(world, source, truth, goal, selection.regions, names, target)
+
+
+def _tracked(
+    world: MujocoWorld, names: Sequence[str], spec: VisionSpec, regions: Sequence[np.ndarray]
+) -> TrackedFeatures:
+    """One ``spec.tracker`` per camera started on ``regions``, tracking every rendered frame."""
+    cameras = [world.camera(name) for name in names]
+    tracked = TrackedFeatures(
+        cameras, [make_tracker(spec.tracker) for _ in names], depth=spec.depth
+    )
+    tracked.initialize(regions)
+    world.clock.subscribe(tracked.poll)
+    return tracked
