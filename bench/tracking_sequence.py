@@ -36,13 +36,14 @@ from uvs.tracking.ssm import quad_homography  # noqa: E402
 
 TARGETS = ("coffee", "chelsea", "astronaut")
 BACKGROUNDS = ("gravel", "grass", "brick")
+# inset 0: the ground-truth region is all target (the trackers' default stays off its border)
 TRACKERS = (
-    ("ic", {"am": "ssd"}),
-    ("esm", {"am": "ssd"}),
-    ("esm", {"am": "ncc"}),
-    ("esm", {"am": "ncc", "levels": 3}),
-    ("pffc", {"am": "ncc"}),
-    ("lmes", {"am": "ncc"}),
+    ("ic", {"am": "ssd", "inset": 0.0}),
+    ("esm", {"am": "ssd", "inset": 0.0}),
+    ("esm", {"am": "ncc", "inset": 0.0}),
+    ("esm", {"am": "ncc", "levels": 3, "inset": 0.0}),
+    ("pffc", {"am": "ncc", "inset": 0.0}),
+    ("lmes", {"am": "ncc", "inset": 0.0}),
     ("lk", {}),
     ("ecc", {}),
     ("csrt", {}),

@@ -90,7 +90,10 @@ def run_config(job: tuple) -> tuple:
     if name == "ecc":
         tracker = make_tracker("ecc", max_iterations=15, motion=ssm)
     else:
-        tracker = make_tracker(name, am=am, ssm=ssm, max_iterations=15, seed=seed, **options)
+        # inset 0: the protocol's template is the whole annotated region
+        tracker = make_tracker(
+            name, am=am, ssm=ssm, max_iterations=15, seed=seed, inset=0.0, **options
+        )
     current = None
     rows = []
     for index, sigma, noise in problems(trials, seed):
