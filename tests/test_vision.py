@@ -1,0 +1,129 @@
+"""Features from vision on rendered frames: tracked centre and depth against the model's truth,
+and the runs that end cleanly when the camera or the tracker fails."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import cv2
+import numpy as np
+import pytest
+
+from uvs.control.jacobian import explore_jacobian
+from uvs.control.servo import Servo, ServoConfig
+from uvs.control.vision import TrackedFeatures, region_depth
+from uvs.experiments.vision import VisionSpec, auto_selection, build_vision_run, vision_world
+from uvs.protocols import FeatureLost, Frame
+from uvs.sim.mujoco._gl import render_problem
+from uvs.sim.mujoco.picking import point_sensor
+from uvs.tracking import make_tracker
+
+needs_render = pytest.mark.skipif(bool(render_problem()), reason=str(render_problem()))
+
+
+def test_region_depth_is_the_median_inside_the_region():
+    depth = np.full((40, 60), np.nan, np.float32)
+    depth[10:30, 20:40] = np.arange(400, dtype=np.float32).reshape(20, 20) / 100.0
+    corners = np.array([[22.0, 12.0], [35.0, 12.0], [35.0, 25.0], [22.0, 25.0]])
+    mask = np.zeros(depth.shape, np.uint8)
+    cv2.fillConvexPoly(mask, corners.astype(np.int32), 1)
+    expected = np.nanmedian(depth[mask.astype(bool)])
+    assert region_depth(depth, corners) == pytest.approx(expected)
+    # a point: the window around it; NaNs are skipped, all-NaN gives NaN
+    assert region_depth(depth, np.array([[20.0, 10.0]]), radius=1) == pytest.approx(
+        np.nanmedian(depth[9:12, 19:22])
+    )
+    assert np.isnan(region_depth(depth, np.array([[5.0, 5.0]])))
+
+
+class Failing:
+    """A real camera that fails once ``failed`` is set: unplugged (``read`` raises) or with the
+    lights out (black frames: the tracker cannot follow)."""
+
+    def __init__(self, camera, how: str):  # noqa: ANN001
+        self.camera, self.intrinsics, self.how, self.failed = camera, camera.intrinsics, how, False
+
+    def read(self) -> Frame:
+        if self.failed and self.how == "unplugged":
+            raise RuntimeError("USB device disconnected")
+        frame = self.camera.read()
+        if self.failed:
+            return Frame(np.zeros_like(frame.rgb), frame.depth, frame.stamp, frame.intrinsics)
+        return frame
+
+
+def _tracked_world(seed: int = 0, how: str | None = None):  # noqa: ANN202
+    spec = VisionSpec()
+    world = vision_world(spec, seed)
+    selection, tool_point = auto_selection(world, seed)
+    camera = world.camera("center")
+    tracked = TrackedFeatures(
+        [camera if how is None else Failing(camera, how)], [make_tracker("esm")], depth=True
+    )
+    tracked.initialize(selection.regions)
+    world.clock.subscribe(tracked.poll)
+    return world, tracked, point_sensor(world, tool_point, depth=True), selection
+
+
+@needs_render
+def test_tracked_centre_and_depth_follow_the_true_face_centre():
+    world, tracked, truth, _ = _tracked_world()
+    try:
+        for dq in ([0.0, 0.0, 0.0], [0.15, -0.1, 0.2]):
+            world.arm.move_to(world.arm.joint_positions() + np.array(dq))
+            world.clock.sleep(0.3)  # settle; the trackers ran on every frame of the move
+            y, y_true = tracked.measure(), truth.true_features(world.arm.joint_positions())
+            assert np.linalg.norm(y[:2] - y_true[:2]) < 1.0  # px
+            assert abs(y[2] - y_true[2]) < 0.01  # m: the face's median depth vs its centre's
+    finally:
+        world.close()
+
+
+@needs_render
+@pytest.mark.parametrize(
+    ("how", "reason"),
+    [
+        ("unplugged", "camera 0 stopped delivering frames"),
+        ("lights out", "the tracker of camera 0 lost its target"),
+    ],
+)
+def test_failing_vision_ends_the_servo_with_the_reason_and_the_arm_stopped(how, reason):
+    world, tracked, _, selection = _tracked_world(how=how)
+    camera = tracked.cameras[0]
+
+    class FailAtStep3:
+        def on_step(self, record) -> None:  # noqa: ANN001
+            camera.failed = record.step >= 3
+
+    try:
+        J0 = explore_jacobian(world.arm, tracked)
+        servo = Servo(world.arm, tracked, tracked.layout, ServoConfig(), [FailAtStep3()])
+        result = servo.run(selection.goal, J0)
+        assert not result.success and reason in result.reason, result.reason
+        assert result.steps <= 4  # ended in the sub-reach after the failure
+        world.clock.sleep(0.5)
+        np.testing.assert_allclose(world.arm.joint_velocities(), 0.0, atol=1e-3)
+        with pytest.raises(FeatureLost, match=reason):
+            tracked.measure()
+    finally:
+        world.close()
+
+
+@needs_render
+def test_target_regions_become_a_tracked_goal_source():
+    """A selection with a target region (here a patch of the static floor): the run's goal is
+    measured by its own trackers, at the region's centre and depth."""
+    spec = VisionSpec()
+    world = vision_world(spec, 0)
+    selection, _ = auto_selection(world, 0)
+    patch = np.array([[80.0, 380.0], [120.0, 380.0], [120.0, 420.0], [80.0, 420.0]])
+    tracked_goal = dataclasses.replace(selection, target_regions=[patch])
+    try:
+        run = build_vision_run(spec, 0, world, tracked_goal)
+        world.clock.sleep(0.2)
+        frame = world.camera("center").read()
+        goal = run.target.measure()
+        np.testing.assert_allclose(goal[:2], [100.0, 400.0], atol=0.5)
+        assert goal[2] == pytest.approx(region_depth(frame.depth, patch), abs=0.01)
+    finally:
+        world.close()
