@@ -140,8 +140,8 @@ def test_main_job_on_the_mujoco_wam_with_real_tracking(tmp_path: Path) -> None:
 
 @pytest.mark.slow
 def test_lost_tracker_ends_the_run_with_a_reason_not_a_trace(tmp_path: Path) -> None:
-    """Seed 2's target turns the tracked face away from the camera: the tracker loses it."""
-    done = _uvs("demo", "--headless", "--seed", "2", "--out", str(tmp_path))
+    """Seed 7's target is behind the pipe, which hides the tracked face: the tracker loses it."""
+    done = _uvs("demo", "--headless", "--seed", "7", "--out", str(tmp_path))
     assert done.returncode == 1 and "Traceback" not in done.stderr
     (run,) = _run_dirs(tmp_path)
     summary = json.loads((run / "summary.json").read_text())
