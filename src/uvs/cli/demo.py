@@ -348,19 +348,10 @@ def _mujoco(opts: DemoOptions) -> dict:
 def _gui_selection(world, spec):  # noqa: ANN001, ANN202
     """Ask the user, in a window per camera, what to track and where to go; the first camera's
     window then shows the run."""
-    from uvs.control.vision import region_depth
     from uvs.experiments.vision import Selection
-    from uvs.interface.gui import TaskGUI
+    from uvs.interface.selection import pick_selection
     from uvs.sim.mujoco.world import CAMERA_SETS
 
-    regions, goal, guis = [], [], []
-    for name in CAMERA_SETS[spec.cameras]:
-        camera = world.camera(name)
-        guis.append(TaskGUI(camera, window=f"uvs demo: camera {name}"))
-        picked = guis[-1].pick()
-        regions.append(picked.region)
-        goal.extend(picked.target)
-        if spec.depth:
-            frame = camera.read()
-            goal.append(region_depth(frame.depth, picked.target[None, :], radius=4))
-    return guis[0], Selection(regions, np.asarray(goal))
+    cameras = {name: world.camera(name) for name in CAMERA_SETS[spec.cameras]}
+    gui, regions, goal, target_regions = pick_selection(cameras, spec.depth, "uvs demo")
+    return gui, Selection(regions, goal, target_regions)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 import tempfile
@@ -45,6 +46,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     up.add_argument("--ros-home", type=Path, default=None, help="logs (default: a temp folder)")
     up.add_argument("--seed", type=int, default=0, help="the demo episode (cube pick, goal)")
     up.add_argument("--tracker", default="esm")
+    up.add_argument("--gui", action="store_true", help="the UVS node picks the task in a window")
     up.add_argument("--no-servo", dest="servo", action="store_false", help="master + sim only")
     up.add_argument("--duration", type=float, default=None, help="stop after SECONDS")
     up.set_defaults(func=run_up)
@@ -55,12 +57,19 @@ def _register_servo(nodes: argparse._SubParsersAction) -> None:
 
     servo = nodes.add_parser(
         "servo",
-        help="the UVS node: track on the camera topics, explore, servo the WAM (headless)",
-        description="Without --real the region and target default to the pick the simulated "
-        "system latches on /uvs_sim/task; with --real (a real wam_node and realsense2_camera, "
-        "nothing privileged) give --region and --target.",
+        help="the UVS node: track on the camera topics, explore, servo the WAM",
+        description="With --gui the user picks the region and target in a window on the camera "
+        "topics, which then shows the run. Otherwise, without --real, they default to the pick "
+        "the simulated system latches on /uvs_sim/task; with --real (a real wam_node and "
+        "realsense2_camera, nothing privileged) give --region and --target.",
     )
     servo.add_argument("--real", action="store_true", help="a real robot: no simulated pick")
+    servo.add_argument(
+        "--gui",
+        action="store_true",
+        help="pick the region (p: a point, c: 4 corners) and the target in a window, then watch "
+        "the run there (space pause, s stop, q quit)",
+    )
     servo.add_argument("--robot", choices=sorted(ROBOTS), default="wam7")
     servo.add_argument("--joints", type=int, nargs="+", default=[0, 1, 3], help="0-based")
     servo.add_argument("--namespace", default="/wam")
@@ -126,8 +135,12 @@ def servo_settings(args: argparse.Namespace):  # noqa: ANN201 (uvs.ros.uvs_node.
 
     if (args.region is None) != (args.target is None):
         raise ParameterError("region", args.region, "--region and --target together")
-    if args.real and args.region is None:
-        raise ParameterError("region", None, "--region and --target with --real")
+    if args.gui:
+        _check_display()
+        if args.region is not None:
+            raise ParameterError("region", args.region, "no --region/--target with --gui")
+    elif args.real and args.region is None:
+        raise ParameterError("region", None, "--region and --target (or --gui) with --real")
     make_tracker(args.tracker)  # an unknown name fails here
     robot = ROBOTS[args.robot]()
     if not args.joints or any(not 0 <= j < robot.dof for j in args.joints):
@@ -140,11 +153,17 @@ def servo_settings(args: argparse.Namespace):  # noqa: ANN201 (uvs.ros.uvs_node.
         tracker=args.tracker,
         depth=args.depth,
         task=None if args.region is None else Task(args.region, args.target),
+        gui=args.gui,
         servo=servo_config(args),
         delta=positive("delta", args.delta),
         stale_after=positive("stale-after", args.stale_after),
         connect_timeout=positive("connect-timeout", args.connect_timeout),
     )
+
+
+def _check_display() -> None:
+    if not os.environ.get("DISPLAY"):
+        raise ParameterError("gui", True, "a display (DISPLAY is not set)")
 
 
 def run_servo(args: argparse.Namespace) -> int:
@@ -186,6 +205,8 @@ def run_up(args: argparse.Namespace) -> int:
     from uvs.tracking import make_tracker
 
     make_tracker(args.tracker)
+    if args.gui:
+        _check_display()
     if not 0 <= args.port <= 65535:
         raise ParameterError("port", args.port, "0 .. 65535")
     port = args.port or free_port(args.address)
@@ -209,7 +230,8 @@ def _up(system, args: argparse.Namespace, deadline: float | None) -> int:  # noq
     nodes = {"sim-wam": sim}
     ready = "/camera/color/image_raw"
     if args.servo:
-        nodes["servo"] = system.start_uvs("servo", ["servo", "--tracker", args.tracker], sys.stdout)
+        servo = ["servo", "--tracker", args.tracker] + (["--gui"] if args.gui else [])
+        nodes["servo"] = system.start_uvs("servo", servo, sys.stdout)
         ready = "/uvs/tracked_point"  # advertised once the UVS node has its camera
     shown = False
     while deadline is None or time.monotonic() < deadline:

@@ -108,7 +108,7 @@ class RosCamera:
         from sensor_msgs.msg import CameraInfo, Image
 
         ns = namespace.rstrip("/")
-        self.stale_after = stale_after
+        self.topic, self.stale_after = f"{ns}/{COLOR}", stale_after
         self._lock = threading.Condition()
         self._color = self._depth = self._info = None
         rospy.Subscriber(f"{ns}/{COLOR}", Image, self._store("_color"), queue_size=1)
@@ -120,7 +120,7 @@ class RosCamera:
         with self._lock:
             while not self._ready():
                 if not self._lock.wait(timeout=max(0.0, deadline - time.monotonic())):
-                    raise StaleFrames(f"no frames on {ns}/{COLOR} within {timeout} s")
+                    raise StaleFrames(f"no frames on {self.topic} within {timeout} s")
         self.intrinsics = intrinsics_from_info(self._info[1])
 
     def _store(self, slot: str):  # noqa: ANN202
@@ -152,7 +152,9 @@ class RosCamera:
             (arrived, color), depth = self._color, self._depth
         age = time.monotonic() - arrived
         if age > self.stale_after:
-            raise StaleFrames(f"the newest colour frame is {age:.2f} s old")
+            raise StaleFrames(
+                f"the newest frame on {self.topic} is {age:.2f} s old (limit {self.stale_after} s)"
+            )
         rgb = np.frombuffer(color.data, np.uint8).reshape(color.height, color.width, 3)
         if color.encoding == "bgr8":
             rgb = rgb[..., ::-1]

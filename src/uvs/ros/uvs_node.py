@@ -6,21 +6,29 @@ out on ``/uvs/tracked_point`` (geometry_msgs/PointStamped: x = u, y = v in pixel
 metres, NaN without), as the seed's tracker publishes it. Stale joint_states
 (:class:`~uvs.ros.wam_client.StaleData`) or frames (:class:`~uvs.protocols.FeatureLost`) stop the
 arm and say why.
+
+With ``gui`` the user picks the region and target in the task GUI on the camera topics
+(:func:`uvs.interface.selection.pick_selection`), and the same window then shows the run
+(:class:`GuiRun`).
 """
 
 from __future__ import annotations
 
 import logging
 import threading
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from uvs.clock import WallClock
 from uvs.control.jacobian import explore_jacobian
-from uvs.control.records import Observer
-from uvs.control.servo import Servo, ServoConfig, ServoResult
+from uvs.control.records import Observer, StepRecord
+from uvs.control.servo import Servo, ServoConfig, ServoResult, StopRequested
 from uvs.control.vision import TrackedFeatures, region_depth
+from uvs.interface.overlay import OverlayView, view_from
 from uvs.protocols import FeatureLost, Frame, TrackState
 from uvs.robots import RobotDescription
 from uvs.ros.camera_topics import RosCamera, StaleFrames
@@ -29,11 +37,14 @@ from uvs.ros.task import Task, wait_for_task
 from uvs.ros.wam_client import StaleData, WamClient
 from uvs.tracking import make_tracker
 
+if TYPE_CHECKING:
+    from uvs.interface.gui import TaskGUI
+
 log = logging.getLogger(__name__)
 
 POINT_TOPIC = "/uvs/tracked_point"
 # Why a run can stop before the servo ends it itself: the CLI reports these as one line.
-STOPS = (StaleData, StaleFrames, FeatureLost, TimeoutError)
+STOPS = (StaleData, StaleFrames, FeatureLost, TimeoutError, StopRequested)
 
 
 class LiveFeatures:
@@ -47,7 +58,7 @@ class LiveFeatures:
         self.layout, self.size = tracked.layout, tracked.size
         self._msg = PointStamped()
         self._pub = rospy.Publisher(topic, PointStamped, queue_size=1)
-        self._lock = threading.Lock()
+        self._lock = threading.Condition()  # notified on every tracked frame
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="uvs-tracking", daemon=True)
         self._thread.start()
@@ -66,7 +77,21 @@ class LiveFeatures:
             with self._lock:
                 self.tracked.poll()
                 state, frame = self.tracked.states[0], self.tracked.frames[0]
+                self._lock.notify_all()
             self._publish(state, frame)
+
+    def latest(self, newer_than: float | None, timeout: float) -> tuple[Frame, TrackState] | None:
+        """The newest tracked frame and state once one is stamped after ``newer_than`` (None:
+        any), waiting up to ``timeout`` s; None if none came."""
+
+        def ready() -> bool:
+            frame = self.tracked.frames[0]
+            return frame is not None and (newer_than is None or frame.stamp > newer_than)
+
+        with self._lock:
+            if self._lock.wait_for(ready, timeout):
+                return self.tracked.frames[0], self.tracked.states[0]
+        return None
 
     def _publish(self, state: TrackState, frame: Frame) -> None:
         msg = self._msg
@@ -80,6 +105,44 @@ class LiveFeatures:
         self._thread.join(timeout=2.0)
 
 
+class GuiRun(WallClock):
+    """Wall time whose waits show the run in the task GUI, and an observer of the servo.
+
+    Every wait (the servo's velocity steps, the arm's ``move_to``) shows each newly tracked frame
+    with the overlay: the region and the target while exploring, then the servo's plan and step.
+    The GUI's keys work: stop and quit raise :class:`StopRequested` from :meth:`sleep`; pause
+    stops the arm's velocity stream and blocks :meth:`sleep` until resumed (a ``move_to`` under
+    way, at most one exploratory motion, still ends).
+    """
+
+    def __init__(self, gui: TaskGUI, features: LiveFeatures, goal: np.ndarray):
+        self.gui, self.features, self.goal = gui, features, goal
+        self.waypoints: np.ndarray | None = None
+        self._shown: float | None = None
+
+    def on_plan(self, waypoints: np.ndarray, _goal: np.ndarray) -> None:
+        self.waypoints = waypoints
+
+    def on_step(self, record: StepRecord) -> None:
+        self.gui.on_step(record)
+
+    def sleep(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while (remaining := end - time.monotonic()) > 0:
+            tracked = self.features.latest(self._shown, remaining)
+            if tracked is not None:
+                frame, state = tracked
+                self._shown = frame.stamp
+                self.gui.on_frame(frame, self._view(state))
+
+    def _view(self, state: TrackState) -> OverlayView:
+        layout = self.features.layout
+        if self.waypoints is None:
+            target = layout.uv(self.goal, 0)[0]
+            return OverlayView(state.corners, state.center, target, phase="exploring")
+        return view_from(self.gui.record, layout, 0, state, self.waypoints)
+
+
 @dataclass(frozen=True)
 class UvsSettings:
     """Where the robot and camera are, what to track, and the servo's choices."""
@@ -91,6 +154,7 @@ class UvsSettings:
     tracker: str = "esm"
     depth: bool = True
     task: Task | None = None  # None: the simulated system's pick (uvs.ros.task.TASK_TOPIC)
+    gui: bool = False  # pick the task in the task GUI, which then shows the run (task unused)
     servo: ServoConfig = field(default_factory=ServoConfig)
     delta: float = 0.15  # exploratory motion (rad)
     stale_after: float = 0.5  # s
@@ -99,16 +163,19 @@ class UvsSettings:
 
 @dataclass
 class UvsSession:
-    """A connected UVS node: the arm, the live features of the task's region and the goal."""
+    """A connected UVS node: the arm, the live features of the task's region and the goal
+    (and, with the GUI, the run's view: the arm's clock)."""
 
     settings: UvsSettings
     arm: WamClient
     features: LiveFeatures
     goal: np.ndarray
+    view: GuiRun | None = None
 
     def run(self, observers: Sequence[Observer] = ()) -> ServoResult:
         """Explore the Jacobian, then servo to the goal (the arm is stopped in every case)."""
         s = self.settings
+        observers = [*observers] if self.view is None else [*observers, self.view]
         try:
             J0 = explore_jacobian(self.arm, self.features, s.delta)
             log.info("initial Jacobian %s", J0.tolist())
@@ -118,6 +185,8 @@ class UvsSession:
             self.arm.stop()
 
     def close(self) -> None:
+        if self.view is not None:
+            self.view.gui.close()
         self.features.close()
         self.arm.close()
 
@@ -139,19 +208,43 @@ def connect(settings: UvsSettings, node_name: str = "uvs_servo") -> UvsSession:
         stale_after=s.stale_after,
         connect_timeout=s.connect_timeout,
     )
+    gui = None
     try:
         camera = RosCamera(
             s.camera_namespace, depth=s.depth, timeout=s.connect_timeout, stale_after=s.stale_after
         )
-        task = s.task or wait_for_task(timeout=s.connect_timeout)
+        if s.gui:
+            gui, task = _pick(camera, s)
+        else:
+            task = s.task or wait_for_task(timeout=s.connect_timeout)
         tracked = TrackedFeatures([camera], [make_tracker(s.tracker)], depth=s.depth)
         goal = tracked.layout.check_target(task.target, "target")
         tracked.initialize([task.region])
     except BaseException:
+        if gui is not None:
+            gui.close()
         arm.close()
         raise
     log.info("tracking %s with %s; goal %s", task.region.tolist(), s.tracker, goal.tolist())
-    return UvsSession(s, arm, LiveFeatures(tracked, camera), goal)
+    features = LiveFeatures(tracked, camera)
+    if gui is None:
+        return UvsSession(s, arm, features, goal)
+    view = arm.clock = GuiRun(gui, features, goal)
+    gui.arm = arm  # stopped on pause
+    return UvsSession(s, arm, features, goal, view)
+
+
+def _pick(camera: RosCamera, settings: UvsSettings) -> tuple[TaskGUI, Task]:
+    """The user's pick in the task GUI on ``camera`` (its window then shows the run)."""
+    from uvs.interface.selection import pick_selection
+
+    gui, regions, goal, _ = pick_selection(
+        {settings.camera_namespace: camera},
+        settings.depth,
+        "uvs ros servo",
+        tracked_targets=False,
+    )
+    return gui, Task(regions[0], goal)
 
 
 def run_uvs(

@@ -58,7 +58,7 @@ class WamClient:
         if self.rate < 10:
             raise ParameterError("rate", rate, "at least 10 Hz (the node holds after 0.3 s)")
         self.stale_after = positive("stale_after", stale_after)
-        self.clock = WallClock()
+        self.clock = WallClock()  # move_to waits on it (a GUI's clock keeps its window live)
         self._lock = threading.Lock()
         self._state: tuple[float, np.ndarray, np.ndarray] | None = None
         self._velocity: np.ndarray | None = None  # full-length command while streaming
@@ -129,7 +129,7 @@ class WamClient:
             if time.monotonic() > deadline:
                 raise TimeoutError(f"joint_move to {target} did not settle in {timeout} s")
             self._full_positions()  # raises on stale states
-            time.sleep(0.005)
+            self.clock.sleep(0.005)
 
     def command_velocity(self, qdot: np.ndarray) -> None:
         """Stream ``qdot`` (active joints; others 0) until the next command or ``stop``."""
