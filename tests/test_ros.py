@@ -373,3 +373,61 @@ def test_camera_topics_round_trip(ros_node: None) -> None:
     assert np.array_equal(got.rgb, rgb) and got.intrinsics == frame.intrinsics
     assert np.array_equal(np.isnan(got.depth), np.isnan(depth))
     np.testing.assert_allclose(got.depth[10:], depth[10:], atol=0.0005 + 1e-6)
+
+
+def test_stale_camera_frames_stop_the_uvs_node(ros_node: None) -> None:
+    """Frames stop once the UVS node tracks them: it stops, naming the topic, and the arm holds.
+
+    (J1 and J3: the kinematic WAM starts at home, where J2 and J4 rest on their limits.)"""
+    import threading
+
+    from geometry_msgs.msg import PointStamped
+    from sensor_msgs.msg import JointState
+    from skimage import data
+
+    from uvs.geometry import Intrinsics
+    from uvs.protocols import Frame
+    from uvs.ros.camera_topics import CameraPublisher
+
+    rospy = import_ros("rospy")
+    rgb = np.ascontiguousarray(data.astronaut()[:480])
+    frame = Frame(rgb, None, 0.0, Intrinsics(600.0, 600.0, 255.5, 239.5, 512, 480))
+    publisher = CameraPublisher("/stale_frames/camera")
+    publishing = threading.Event()
+    publishing.set()
+
+    def pump() -> None:
+        while publishing.is_set():
+            publisher.publish(frame)
+            time.sleep(1 / 30)
+
+    node = _start_node("/stale_frames/wam")
+    thread = threading.Thread(target=pump, daemon=True)
+    thread.start()
+    servo = subprocess.Popen(
+        [sys.executable, "-m", "uvs.cli.main", "ros", "servo", "--no-depth", "--stale-after", "0.3"]
+        + ["--namespace", "/stale_frames/wam", "--camera-namespace", "/stale_frames/camera"]
+        + ["--region", "256", "180", "--target", "300", "200", "--joints", "0", "2"],
+        env={**os.environ},
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    try:
+        rospy.wait_for_message("/uvs/tracked_point", PointStamped, timeout=60.0)  # tracking
+        publishing.clear()  # exploring now: the next measurement finds the frames stale
+        out, _ = servo.communicate(timeout=60)
+        before = rospy.wait_for_message("/stale_frames/wam/joint_states", JointState, timeout=5)
+        time.sleep(0.3)
+        after = rospy.wait_for_message("/stale_frames/wam/joint_states", JointState, timeout=5)
+    finally:
+        publishing.clear()
+        servo.kill()
+        _stop(node)
+    assert servo.returncode == 1, out
+    assert (
+        "uvs ros servo: stopped: camera 0 stopped delivering frames: the newest frame on "
+        "/stale_frames/camera/color/image_raw is" in out
+    ), out
+    assert "Traceback" not in out
+    np.testing.assert_array_equal(before.position, after.position)  # held

@@ -51,6 +51,15 @@ def test_real_settings_need_a_region_and_a_target() -> None:
     assert done.returncode == 2 and "--region and --target" in done.stderr
 
 
+def test_gui_needs_a_display_and_picks_the_task_itself() -> None:
+    for command in ("servo", "up"):
+        done = _uvs(command, "--gui", env={"DISPLAY": ""})
+        assert done.returncode == 2 and "DISPLAY is not set" in done.stderr, done.stderr
+    region = ("--region", "300", "200", "--target", "320", "240")
+    done = _uvs("servo", "--gui", *region, env={"DISPLAY": ":99"})
+    assert done.returncode == 2 and "no --region/--target with --gui" in done.stderr
+
+
 def test_up_refuses_a_port_in_use(tmp_path: Path) -> None:
     import socket
 
