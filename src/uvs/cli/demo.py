@@ -264,8 +264,10 @@ def _record(
     observers=(),
     video=None,
     truth=None,
+    target=None,
 ) -> dict:  # noqa: ANN001
-    """Explore, servo and write the run folder (log, plots, video); returns the summary."""
+    """Explore, servo to ``goal`` (or follow the ``target`` source) and write the run folder
+    (log, plots, video); returns the summary."""
     run_dir = _run_dir(opts)
     run_dir.mkdir(parents=True, exist_ok=True)
     trace = JointTrace(world.arm)
@@ -276,9 +278,15 @@ def _record(
     progress = ProgressLine(opts.config.max_steps)
     with RunRecorder(run_dir, layout) as recorder:
         result, failure = _explore_and_servo(
-            world.arm, source, layout, opts, [recorder, progress, *observers], goal
+            world.arm,
+            source,
+            layout,
+            opts,
+            [recorder, progress, *observers],
+            goal if target is None else target,
         )
         progress.close()
+        goal = goal if result is None else result.goal
         summary = _summary(opts, result, failure, world.arm, layout, goal, world.clock)
         if truth is not None:  # the automatic pick knows where the tracked point truly is
             summary["true_final_error_px"], summary["true_final_depth_error_m"] = truth()
@@ -340,7 +348,9 @@ def _mujoco(opts: DemoOptions) -> dict:
         observers.append(video)
     truth = run.true_errors if selection is None and not opts.target else None
     try:
-        return _record(opts, world, run.source, layout, run.goal, observers, video, truth)
+        return _record(
+            opts, world, run.source, layout, run.goal, observers, video, truth, run.target
+        )
     finally:
         world.close()
 

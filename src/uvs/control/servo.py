@@ -68,6 +68,7 @@ class ServoResult:
     jacobian: np.ndarray
     waypoints: np.ndarray
     start: np.ndarray
+    goal: np.ndarray  # at the end (a goal source's last measure)
 
 
 JacobianModel = Callable[[np.ndarray], np.ndarray]
@@ -165,6 +166,7 @@ class Servo:
             jacobian=J,
             waypoints=path,
             start=path[0],
+            goal=goal,
         )
 
     def _step(
