@@ -248,6 +248,41 @@ def test_client_rejects_bad_commands(client) -> None:  # noqa: ANN001
         client.move_to(np.array([5.0, 0.0, 0.0]))
 
 
+def test_hold_false_idles_and_hold_true_holds_again(client) -> None:  # noqa: ANN001
+    """hold_joint_pos(false) as wam.idle(): the MuJoCo arm, left to gravity compensation, coasts
+    on when a velocity stream ends (the kinematic arm, without dynamics, stays where it is);
+    hold_joint_pos(true) holds it again."""
+    rospy = import_ros("rospy")
+    from uvs.ros.messages import load
+
+    msgs, srvs = load("wam_msgs"), load("wam_srvs")
+    hold = rospy.ServiceProxy(f"{client.ns}/hold_joint_pos", srvs.Hold)
+    velocity = rospy.Publisher(f"{client.ns}/jnt_vel_cmd", msgs.RTJointVel, queue_size=1)
+    deadline = time.monotonic() + 10
+    while velocity.get_num_connections() == 0 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    start = client.joint_positions()
+    for _ in range(50):  # J1 at 0.3 rad/s for 1 s
+        velocity.publish(msgs.RTJointVel(velocities=[0.3] + [0.0] * 6))
+        time.sleep(0.02)
+    time.sleep(0.05)  # the last command is in; the stream would hold 0.3 s after it
+    hold(False)
+    idled = client.joint_positions()[0]
+    time.sleep(1.0)
+    coasted = client.joint_positions()[0] - idled
+    hold(True)
+    time.sleep(0.3)
+    held = client.joint_positions()[0]
+    time.sleep(0.5)
+    drift = abs(client.joint_positions()[0] - held)
+    client.move_to(start)
+    if client.physics == "mujoco":
+        assert coasted > 0.03  # ~0.13 rad: nothing holds it; friction and damping slow it
+    else:
+        assert abs(coasted) < 0.3 * 0.02 + 1e-9  # at most our state's age at 0.3 rad/s
+    assert drift < SLACK[client.physics][0]
+
+
 KILLED_CLIENT = """
 import sys, time, numpy as np
 from uvs.robots import wam7

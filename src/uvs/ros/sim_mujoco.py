@@ -132,7 +132,9 @@ class MujocoWamNode:
     ):
         self.sim = mujoco_wam(seed)
         arm = self.sim.arm
-        self.node = SimWamNode(arm.subset.robot, arm, namespace, efforts=arm.joint_torques)
+        self.node = SimWamNode(
+            arm.subset.robot, arm, namespace, efforts=arm.joint_torques, idle=arm.controller.idle
+        )
         self.camera = SimRealSense(self.sim.world, self.node.lock, camera_namespace, camera_rate)
         self._task = publish_task(self.sim.task)
 

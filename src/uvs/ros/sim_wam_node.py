@@ -3,7 +3,9 @@
 Semantics follow barrett-ros-pkg (see shared/reference/ros.md): joint_states and pose published
 every control period; ``jnt_vel_cmd`` / ``jnt_pos_cmd`` streams that hold the position 0.3 s after
 their last message; joint velocity beats joint position when both are live; the first velocity
-message after a mode change is applied as zero; commands of the wrong length are refused.
+message after a mode change is applied as zero; commands of the wrong length are refused;
+``hold_joint_pos(false)`` idles the arm as the real node's ``wam.idle()`` (no position hold, gravity
+compensation only) until the next command.
 """
 
 from __future__ import annotations
@@ -37,6 +39,9 @@ class SimWamNode:
     hold_joint_pos, gravity_comp} for a simulated arm (every joint active), paced to wall time.
 
     ``efforts`` gives the commanded torques published as joint_states' effort (zeros without).
+    ``idle`` lets the arm go (the MuJoCo controller's gravity compensation only, on which it
+    coasts or drifts freely); without it, the kinematic arm, which has no dynamics, stays where
+    it is, as a perfectly gravity-compensated arm at rest would.
     """
 
     def __init__(
@@ -45,9 +50,11 @@ class SimWamNode:
         arm: SimArm | MujocoArm,
         namespace: str = "/wam",
         efforts: Callable[[], np.ndarray] | None = None,
+        idle: Callable[[], None] | None = None,
     ):
         self.robot, self.arm, self.ns = robot, arm, namespace.rstrip("/")
         self.efforts = efforts or (lambda: np.zeros(robot.dof))
+        self.idle = idle or arm.stop
         self.clock: SimClock = arm.clock
         self.lock = threading.Lock()
         self.mode = "hold"  # hold, idle, velocity, position, move
@@ -147,8 +154,12 @@ class SimWamNode:
 
     def _on_hold(self, req):  # noqa: ANN001, ANN202
         with self.lock:
-            self.arm.stop()
-            self.mode = "hold" if req.hold else "idle"
+            if req.hold:
+                self.arm.stop()  # hold where it is
+                self.mode = "hold"
+            else:
+                self.idle()
+                self.mode = "idle"
         return self._srv_response["hold"]()
 
     def _on_gravity(self, req):  # noqa: ANN001, ANN202
