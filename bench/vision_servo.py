@@ -34,17 +34,20 @@ def main() -> None:
             run = build_vision_run(VisionSpec(tracker=tracker), seed)
             result = run.run(ServoConfig())
             true_px, _ = run.true_errors()
-            rows.append((result.success, true_px, result.steps, result.reason))
+            rows.append((result.success, true_px, result.steps, result.reason, seed))
             run.world.close()
         reached = np.array([r[0] for r in rows])
         true_px = np.array([r[1] for r in rows])
         ok = reached & (true_px <= 2.0)
         steps = [r[2] for r in rows if r[0]] or [np.nan]
-        reasons = sorted({r[3].split(":")[0] for r in rows if not r[0]})
+        failed = [r for r in rows if not (r[0] and r[1] <= 2.0)]
+        reasons = sorted({r[3].split(":")[0] for r in failed})
+        seeds = ", ".join(str(r[4]) for r in failed)
         print(
             f"{tracker:<11} {ok.mean():>7.2f} {reached.mean():>7.2f} {np.median(true_px):>14.2f} "
             f"{np.percentile(true_px, 90):>11.2f} {np.median(steps):>12.0f} "
-            f"{(time.perf_counter() - start) / len(rows):>9.1f}  {', '.join(reasons)}",
+            f"{(time.perf_counter() - start) / len(rows):>9.1f}  {', '.join(reasons)}"
+            + (f" (seeds {seeds})" if seeds else ""),
             flush=True,
         )
 
