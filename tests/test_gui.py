@@ -259,6 +259,17 @@ def drive(script: Callable[[], None], abort: threading.Event) -> Future:
     return ThreadPoolExecutor(1).submit(guarded)
 
 
+def pick_while(script: Callable[[], None], gui: TaskGUI, abort: threading.Event):  # noqa: ANN201
+    """``gui.pick()`` here while the user's ``script`` runs; the selection, window closed."""
+    done = drive(script, abort)
+    try:
+        selection = gui.pick()
+    finally:
+        gui.close()
+    done.result(timeout=TIMEOUT)
+    return selection
+
+
 def marker_uv(world: MujocoWorld, q: np.ndarray | None = None) -> np.ndarray:
     q = world.arm.joint_positions() if q is None else q
     return world.sensor.true_features(q)[:2]
@@ -287,12 +298,7 @@ def test_pick_a_point_and_a_target_by_clicking(x_env, world):
         wait_for(lambda: gui.stage == "confirm")
         x.key("Return")
 
-    done = drive(user, abort)
-    try:
-        selection = gui.pick()
-    finally:
-        gui.close()
-    done.result(timeout=TIMEOUT)
+    selection = pick_while(user, gui, abort)
     assert selection.task == "point-to-point"
     assert selection.region.shape == (1, 2)
     np.testing.assert_allclose(selection.region[0], tool, atol=2)
@@ -321,12 +327,7 @@ def test_pick_a_tracked_target_region_by_its_corners(x_env, world):
         wait_for(lambda: gui.stage == "confirm")
         x.key("Return")
 
-    done = drive(user, abort)
-    try:
-        selection = gui.pick()
-    finally:
-        gui.close()
-    done.result(timeout=TIMEOUT)
+    selection = pick_while(user, gui, abort)
     np.testing.assert_allclose(selection.region[0], tool, atol=2)
     np.testing.assert_allclose(selection.target_region, corners, atol=2)
     np.testing.assert_allclose(selection.target, corners.mean(axis=0), atol=2)  # a square
@@ -356,12 +357,7 @@ def test_four_corners_degenerate_then_good(x_env, world):
         wait_for(lambda: gui.stage == "confirm")
         x.key("g")
 
-    done = drive(user, abort)
-    try:
-        selection = gui.pick()
-    finally:
-        gui.close()
-    done.result(timeout=TIMEOUT)
+    selection = pick_while(user, gui, abort)
     np.testing.assert_allclose(selection.region, good, atol=2)
     np.testing.assert_allclose(selection.target, [100, 100], atol=2)
 
