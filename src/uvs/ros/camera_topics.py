@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import threading
 import time
+from collections import deque
 
 import numpy as np
 
@@ -21,6 +22,7 @@ COLOR = "color/image_raw"
 COLOR_INFO = "color/camera_info"
 DEPTH = "aligned_depth_to_color/image_raw"
 DEPTH_INFO = "aligned_depth_to_color/camera_info"
+IMAGE_BUFFER_BYTES = 1 << 24  # rospy's socket buffer: above a 640 x 480 image, or frames pile up
 
 
 class StaleFrames(RuntimeError):
@@ -94,7 +96,11 @@ class CameraPublisher:
 
 
 class RosCamera:
-    """A Camera reading realsense2_camera's topics: colour, aligned depth and camera_info."""
+    """A Camera reading realsense2_camera's topics: colour, aligned depth and camera_info.
+
+    The last ``buffer`` colour frames (and depth images) are kept, so a consumer that falls
+    behind can still take every frame in order (:meth:`next_frame`); :meth:`read` is the newest.
+    """
 
     def __init__(
         self,
@@ -103,6 +109,7 @@ class RosCamera:
         depth: bool = True,
         timeout: float = 5.0,
         stale_after: float = 0.5,
+        buffer: int = 30,
     ):
         rospy = import_ros("rospy")
         from sensor_msgs.msg import CameraInfo, Image
@@ -110,58 +117,82 @@ class RosCamera:
         ns = namespace.rstrip("/")
         self.topic, self.stale_after = f"{ns}/{COLOR}", stale_after
         self._lock = threading.Condition()
-        self._color = self._depth = self._info = None
-        rospy.Subscriber(f"{ns}/{COLOR}", Image, self._store("_color"), queue_size=1)
-        rospy.Subscriber(f"{ns}/{COLOR_INFO}", CameraInfo, self._store("_info"), queue_size=1)
+        self._colors: deque[tuple[float, object]] = deque(maxlen=buffer)  # (arrival, message)
+        self._depths: deque[object] = deque(maxlen=buffer)
+        self._info = None
+        images = {"queue_size": buffer, "buff_size": IMAGE_BUFFER_BYTES}
+        rospy.Subscriber(self.topic, Image, self._store(self._colors, arrival=True), **images)
+        rospy.Subscriber(f"{ns}/{COLOR_INFO}", CameraInfo, self._on_info, queue_size=1)
         if depth:
-            rospy.Subscriber(f"{ns}/{DEPTH}", Image, self._store("_depth"), queue_size=1)
+            rospy.Subscriber(f"{ns}/{DEPTH}", Image, self._store(self._depths), **images)
         self._want_depth = depth
-        deadline = time.monotonic() + timeout
         with self._lock:
-            while not self._ready():
-                if not self._lock.wait(timeout=max(0.0, deadline - time.monotonic())):
-                    raise StaleFrames(f"no frames on {self.topic} within {timeout} s")
-        self.intrinsics = intrinsics_from_info(self._info[1])
+            if not self._lock.wait_for(self._ready, timeout):
+                raise StaleFrames(f"no frames on {self.topic} within {timeout} s")
+        self.intrinsics = intrinsics_from_info(self._info)
 
-    def _store(self, slot: str):  # noqa: ANN202
+    def _store(self, frames: deque, arrival: bool = False):  # noqa: ANN202
         def callback(msg) -> None:  # noqa: ANN001
             with self._lock:
-                setattr(self, slot, (time.monotonic(), msg))
+                frames.append((time.monotonic(), msg) if arrival else msg)
                 self._lock.notify_all()
 
         return callback
 
+    def _on_info(self, msg) -> None:  # noqa: ANN001
+        with self._lock:
+            self._info = msg
+            self._lock.notify_all()
+
     def _ready(self) -> bool:
-        return all(x is not None for x in (self._color, self._info)) and (
-            self._depth is not None or not self._want_depth
+        return (
+            bool(self._colors)
+            and self._info is not None
+            and (bool(self._depths) or not self._want_depth)
         )
 
-    def wait_for_frame(self, newer_than: float | None, timeout: float) -> float | None:
-        """Wait until a colour frame stamped after ``newer_than`` arrives: its stamp, or None."""
-
-        def stamp() -> float:
-            return self._color[1].header.stamp.to_sec()
-
+    def check(self) -> None:
+        """Raise :class:`StaleFrames` if the newest frame is older than ``stale_after``."""
         with self._lock:
-            if self._lock.wait_for(lambda: newer_than is None or stamp() > newer_than, timeout):
-                return stamp()
-        return None
-
-    def read(self) -> Frame:
-        with self._lock:
-            (arrived, color), depth = self._color, self._depth
+            arrived = self._colors[-1][0]
         age = time.monotonic() - arrived
         if age > self.stale_after:
             raise StaleFrames(
                 f"the newest frame on {self.topic} is {age:.2f} s old (limit {self.stale_after} s)"
             )
+
+    def newest_stamp(self) -> float:
+        with self._lock:
+            return self._colors[-1][1].header.stamp.to_sec()
+
+    def next_frame(self, after: float | None, timeout: float) -> Frame | None:
+        """The oldest kept frame stamped after ``after`` (None: the newest frame), waiting up to
+        ``timeout`` s for one; None if none came."""
+
+        def first() -> object | None:
+            if after is None:
+                return self._colors[-1][1]
+            return next((m for _, m in self._colors if m.header.stamp.to_sec() > after), None)
+
+        with self._lock:
+            if not self._lock.wait_for(lambda: first() is not None, timeout):
+                return None
+            color = first()
+            t = color.header.stamp.to_sec()
+            depth = min(self._depths, key=lambda d: abs(d.header.stamp.to_sec() - t), default=None)
+        return self._frame(color, depth)
+
+    def read(self) -> Frame:
+        self.check()
+        return self.next_frame(None, 0.0)
+
+    def _frame(self, color, depth) -> Frame:  # noqa: ANN001 (sensor_msgs/Image)
         rgb = np.frombuffer(color.data, np.uint8).reshape(color.height, color.width, 3)
         if color.encoding == "bgr8":
             rgb = rgb[..., ::-1]
         metres = None
         if depth is not None:
-            d = depth[1]
-            mm = np.frombuffer(d.data, np.uint16).reshape(d.height, d.width)
+            mm = np.frombuffer(depth.data, np.uint16).reshape(depth.height, depth.width)
             metres = millimetres_to_depth(mm)
         return Frame(
             rgb=rgb.copy(),

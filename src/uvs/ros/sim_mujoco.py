@@ -3,14 +3,16 @@
 The world is the demo's (``uvs.experiments.vision``: 3-DOF scene, textured hand cube, one RGB-D
 camera); the wam_node sees every joint. The camera renders in its own thread from a private
 copy of the state (copied under the node's lock, rendered outside it), so the 500 Hz loop is
-blocked only for the copy.
+blocked only for the copy. Frames are taken every ``1 / rate`` s of simulated time, and the
+simulation waits for a frame that is due: on a loaded machine it runs slower than real time
+rather than skip frames (a real camera never skips them because the computer is busy; a
+tracker that sees the region jump between skipped frames may lose it).
 """
 
 from __future__ import annotations
 
 import logging
 import threading
-import time
 from dataclasses import dataclass
 
 from uvs.experiments.vision import VisionSpec, auto_selection, vision_world
@@ -60,7 +62,8 @@ class _Snapshot:
 
 
 class SimRealSense:
-    """Publishes ``world``'s camera on realsense2_camera's topics at ``rate`` Hz of wall time."""
+    """Publishes ``world``'s camera on realsense2_camera's topics at ``rate`` Hz of simulated time:
+    the simulation asks :meth:`ready` before each tick and waits while a frame is due."""
 
     def __init__(
         self,
@@ -73,6 +76,8 @@ class SimRealSense:
         self.world, self.lock, self.rate, self.camera = world, lock, rate, camera
         self.publisher = CameraPublisher(namespace, frame_id=FRAME_ID)
         self.frames = 0
+        self._next = world.clock.now()  # simulated time of the next frame
+        self._due = threading.Event()
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="sim-realsense", daemon=True)
 
@@ -82,6 +87,14 @@ class SimRealSense:
     def stop(self) -> None:
         self._stop.set()
         self._thread.join(timeout=5.0)
+
+    def ready(self) -> bool:
+        """Whether the simulation may tick (call under ``lock``): not while a frame is due,
+        unless the camera thread is gone (it must not freeze the arm)."""
+        if self.world.clock.now() < self._next:
+            return True
+        self._due.set()
+        return not self._thread.is_alive()
 
     def _run(self) -> None:
         import mujoco  # after uvs.sim.mujoco, which picks the OpenGL backend
@@ -99,21 +112,18 @@ class SimRealSense:
             rng=world.camera_rngs[self.camera],
             **world.camera_options,
         )
-        next_frame = time.perf_counter()
         try:
             while not self._stop.is_set():
+                if not self._due.wait(0.1):
+                    continue
                 with self.lock:
+                    self._due.clear()
                     data.qpos[:], data.mocap_pos[:] = source.qpos, source.mocap_pos
                     clock.time = world.clock.now()
+                    self._next += 1.0 / self.rate
                 mujoco.mj_forward(world.arm.model, data)  # camera poses too (mj_camlight)
                 self.publisher.publish(camera.read())
                 self.frames += 1
-                next_frame += 1.0 / self.rate
-                delay = next_frame - time.perf_counter()
-                if delay > 0:
-                    self._stop.wait(delay)
-                elif delay < -0.5:  # far behind: drop the backlog
-                    next_frame = time.perf_counter()
         except Exception:  # a dead camera thread must say why
             log.exception("the simulated camera stopped")
         finally:
@@ -136,10 +146,12 @@ class MujocoWamNode:
             arm.subset.robot, arm, namespace, efforts=arm.joint_torques, idle=arm.controller.idle
         )
         self.camera = SimRealSense(self.sim.world, self.node.lock, camera_namespace, camera_rate)
+        self.node.ready = self.camera.ready
         self._task = publish_task(self.sim.task)
 
     def spin(self, duration: float | None = None) -> None:
-        """Serve in real time until ROS shuts down (or ``duration`` seconds); then clean up."""
+        """Serve in real time (slower when the camera cannot keep up) until ROS shuts down (or
+        ``duration`` seconds); then clean up."""
         self.camera.start()
         try:
             self.node.spin(duration)

@@ -41,7 +41,8 @@ class SimWamNode:
     ``efforts`` gives the commanded torques published as joint_states' effort (zeros without).
     ``idle`` lets the arm go (the MuJoCo controller's gravity compensation only, on which it
     coasts or drifts freely); without it, the kinematic arm, which has no dynamics, stays where
-    it is, as a perfectly gravity-compensated arm at rest would.
+    it is, as a perfectly gravity-compensated arm at rest would. :attr:`ready` is asked before
+    every control tick; while it is false the simulation waits (joint_states still go out).
     """
 
     def __init__(
@@ -55,6 +56,7 @@ class SimWamNode:
         self.robot, self.arm, self.ns = robot, arm, namespace.rstrip("/")
         self.efforts = efforts or (lambda: np.zeros(robot.dof))
         self.idle = idle or arm.stop
+        self.ready: Callable[[], bool] = lambda: True  # e.g. not while a camera frame is due
         self.clock: SimClock = arm.clock
         self.lock = threading.Lock()
         self.mode = "hold"  # hold, idle, velocity, position, move
@@ -192,13 +194,15 @@ class SimWamNode:
         self.pub_pose.publish(pose)
 
     def spin(self, duration: float | None = None) -> None:
-        """Run the control loop in real time until ROS shuts down (or ``duration`` seconds)."""
+        """Run the control loop in real time (or slower: see ``ready``) until ROS shuts down (or
+        ``duration`` seconds)."""
         period = self.clock.period
         start = time.perf_counter()
         next_tick = start
         while not self._rospy.is_shutdown():
             with self.lock:
-                self._control_tick()
+                if self.ready():
+                    self._control_tick()
                 self._publish()
             next_tick += period
             now = time.perf_counter()

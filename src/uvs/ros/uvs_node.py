@@ -29,7 +29,7 @@ from uvs.control.records import Observer, StepRecord
 from uvs.control.servo import Servo, ServoConfig, ServoResult, StopRequested
 from uvs.control.vision import TrackedFeatures, region_depth
 from uvs.interface.overlay import OverlayView, view_from
-from uvs.protocols import FeatureLost, Frame, TrackState
+from uvs.protocols import FeatureLost, Frame, Tracker, TrackState
 from uvs.robots import RobotDescription
 from uvs.ros.camera_topics import RosCamera, StaleFrames
 from uvs.ros.env import check_master, import_ros
@@ -47,35 +47,69 @@ POINT_TOPIC = "/uvs/tracked_point"
 STOPS = (StaleData, StaleFrames, FeatureLost, TimeoutError, StopRequested)
 
 
-class LiveFeatures:
-    """:class:`TrackedFeatures` of one ROS camera, tracked on every new frame in a thread."""
+class FrameFeed:
+    """The camera as :class:`LiveFeatures`' trackers see it: the frame handed to them, while the
+    stream is fresh (:class:`StaleFrames` otherwise)."""
 
-    def __init__(self, tracked: TrackedFeatures, camera: RosCamera, topic: str = POINT_TOPIC):
+    def __init__(self, camera: RosCamera):
+        self.camera, self.intrinsics = camera, camera.intrinsics
+        self.frame: Frame | None = None
+
+    def read(self) -> Frame:
+        self.camera.check()
+        return self.frame
+
+
+class LiveFeatures:
+    """:class:`TrackedFeatures` of one ROS camera, tracked in a thread on every frame, in order.
+
+    A tracker that falls behind (CPU load) catches up on the camera's kept frames instead of
+    skipping to the newest: between skipped frames the region can move too far to follow.
+    :meth:`measure` waits until every frame that had arrived when it was called is tracked, so a
+    measurement is as recent as the arm's state; a tracker more than ``camera.stale_after`` s
+    behind is :class:`FeatureLost`.
+    """
+
+    def __init__(
+        self, camera: RosCamera, tracker: Tracker, *, depth: bool, topic: str = POINT_TOPIC
+    ):
         rospy = self._rospy = import_ros("rospy")
         from geometry_msgs.msg import PointStamped
 
-        self.tracked, self.camera = tracked, camera
-        self.layout, self.size = tracked.layout, tracked.size
+        self.camera, self.feed = camera, FrameFeed(camera)
+        self.tracked = TrackedFeatures([self.feed], [tracker], depth=depth)
+        self.layout, self.size = self.tracked.layout, self.tracked.size
         self._msg = PointStamped()
         self._pub = rospy.Publisher(topic, PointStamped, queue_size=1)
         self._lock = threading.Condition()  # notified on every tracked frame
+        self._stamp = -np.inf  # of the newest frame handed to the tracker
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="uvs-tracking", daemon=True)
+
+    def start(self, region: np.ndarray) -> None:
+        """Start the tracker on ``region`` (a point or 4 corners) in the newest frame, then track
+        every later frame in the thread."""
+        self.feed.frame = self.camera.read()
+        self.tracked.initialize([region])
+        self._stamp = self.feed.frame.stamp
         self._thread.start()
 
     def measure(self) -> np.ndarray:
+        newest, limit = self.camera.newest_stamp(), self.camera.stale_after
         with self._lock:
+            if not self._lock.wait_for(lambda: self._stamp >= newest, limit):
+                raise FeatureLost(f"the tracker fell over {limit} s behind {self.camera.topic}")
             return self.tracked.measure()
 
     def _run(self) -> None:
-        stamp = None
         while not self._stop.is_set():
-            newer = self.camera.wait_for_frame(stamp, timeout=0.1)
-            if newer is None:
-                continue  # stale frames: ``measure`` raises FeatureLost through the camera
-            stamp = newer
+            frame = self.camera.next_frame(self._stamp, timeout=0.1)
+            if frame is None:
+                continue  # stale frames: ``measure`` raises FeatureLost through the feed
             with self._lock:
+                self.feed.frame = frame
                 self.tracked.poll()
+                self._stamp = frame.stamp
                 state, frame = self.tracked.states[0], self.tracked.frames[0]
                 self._lock.notify_all()
             self._publish(state, frame)
@@ -217,16 +251,15 @@ def connect(settings: UvsSettings, node_name: str = "uvs_servo") -> UvsSession:
             gui, task = _pick(camera, s)
         else:
             task = s.task or wait_for_task(timeout=s.connect_timeout)
-        tracked = TrackedFeatures([camera], [make_tracker(s.tracker)], depth=s.depth)
-        goal = tracked.layout.check_target(task.target, "target")
-        tracked.initialize([task.region])
+        features = LiveFeatures(camera, make_tracker(s.tracker), depth=s.depth)
+        goal = features.layout.check_target(task.target, "target")
+        features.start(task.region)
     except BaseException:
         if gui is not None:
             gui.close()
         arm.close()
         raise
     log.info("tracking %s with %s; goal %s", task.region.tolist(), s.tracker, goal.tolist())
-    features = LiveFeatures(tracked, camera)
     if gui is None:
         return UvsSession(s, arm, features, goal)
     view = arm.clock = GuiRun(gui, features, goal)
