@@ -466,3 +466,54 @@ def test_stale_camera_frames_stop_the_uvs_node(ros_node: None) -> None:
     ), out
     assert "Traceback" not in out
     np.testing.assert_array_equal(before.position, after.position)  # held
+
+
+def test_ros_camera_keeps_frames_for_a_consumer_that_falls_behind(ros_node: None) -> None:
+    """Frames that arrived while nobody read them are all there, oldest first."""
+    from uvs.geometry import Intrinsics
+    from uvs.protocols import Frame
+    from uvs.ros.camera_topics import CameraPublisher, RosCamera
+
+    publisher = CameraPublisher("/behind")
+    intrinsics = Intrinsics(100.0, 100.0, 31.5, 23.5, 64, 48)
+
+    def frame(i: int) -> Frame:
+        return Frame(np.full((48, 64, 3), i, np.uint8), None, 0.0, intrinsics)
+
+    import threading
+
+    connected = threading.Event()
+
+    def pump() -> None:  # until the camera is there, then ten numbered frames
+        while not connected.is_set():
+            publisher.publish(frame(0))
+            time.sleep(0.05)
+        for i in range(1, 11):
+            publisher.publish(frame(i))
+            time.sleep(0.05)
+
+    thread = threading.Thread(target=pump, daemon=True)
+    thread.start()
+    camera = RosCamera("/behind", depth=False, timeout=10.0)
+    connected.set()
+    thread.join()
+    time.sleep(0.2)
+    seen, stamp = [], -np.inf
+    while (got := camera.next_frame(stamp, timeout=0.0)) is not None:
+        seen.append(int(got.rgb[0, 0, 0]))
+        stamp = got.stamp
+    assert seen[-10:] == list(range(1, 11))
+    assert camera.read().rgb[0, 0, 0] == 10  # read: the newest
+
+
+def test_sim_camera_never_skips_a_frame_of_simulated_time(ros_node: None) -> None:
+    """One frame per 1/rate s of simulated time even at a rate the renderer cannot keep up
+    with in real time: the simulation waits for a due frame (and runs slower)."""
+    from uvs.ros.sim_mujoco import MujocoWamNode
+
+    rate = 90.0
+    node = MujocoWamNode(0, "/lockstep/wam", "/lockstep/camera", camera_rate=rate)
+    node.spin(duration=3.0)
+    simulated = node.sim.world.clock.now()
+    assert simulated > 0.2
+    assert node.camera.frames in (int(simulated * rate), int(simulated * rate) + 1)
