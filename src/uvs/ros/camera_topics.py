@@ -117,11 +117,12 @@ class RosCamera:
         ns = namespace.rstrip("/")
         self.topic, self.stale_after = f"{ns}/{COLOR}", stale_after
         self._lock = threading.Condition()
-        self._colors: deque[tuple[float, object]] = deque(maxlen=buffer)  # (arrival, message)
-        self._depths: deque[object] = deque(maxlen=buffer)
+        # (arrival, message), oldest first
+        self._colors: deque[tuple[float, object]] = deque(maxlen=buffer)
+        self._depths: deque[tuple[float, object]] = deque(maxlen=buffer)
         self._info = None
         images = {"queue_size": buffer, "buff_size": IMAGE_BUFFER_BYTES}
-        rospy.Subscriber(self.topic, Image, self._store(self._colors, arrival=True), **images)
+        rospy.Subscriber(self.topic, Image, self._store(self._colors), **images)
         rospy.Subscriber(f"{ns}/{COLOR_INFO}", CameraInfo, self._on_info, queue_size=1)
         if depth:
             rospy.Subscriber(f"{ns}/{DEPTH}", Image, self._store(self._depths), **images)
@@ -131,10 +132,10 @@ class RosCamera:
                 raise StaleFrames(f"no frames on {self.topic} within {timeout} s")
         self.intrinsics = intrinsics_from_info(self._info)
 
-    def _store(self, frames: deque, arrival: bool = False):  # noqa: ANN202
+    def _store(self, frames: deque):  # noqa: ANN202
         def callback(msg) -> None:  # noqa: ANN001
             with self._lock:
-                frames.append((time.monotonic(), msg) if arrival else msg)
+                frames.append((time.monotonic(), msg))
                 self._lock.notify_all()
 
         return callback
@@ -179,7 +180,8 @@ class RosCamera:
                 return None
             color = first()
             t = color.header.stamp.to_sec()
-            depth = min(self._depths, key=lambda d: abs(d.header.stamp.to_sec() - t), default=None)
+            depths = [d for _, d in self._depths]
+            depth = min(depths, key=lambda d: abs(d.header.stamp.to_sec() - t), default=None)
         return self._frame(color, depth)
 
     def read(self) -> Frame:

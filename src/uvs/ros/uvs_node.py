@@ -1,7 +1,7 @@
 """The UVS node: a WAM over wam_node, an RGB-D camera over realsense2_camera's topics, a tracker,
 exploratory Jacobian and the servo (velocity mode by default), all on ROS.
 
-Frames are tracked as they arrive (a thread waits on the colour topic) and each tracked point goes
+Every frame is tracked, in order, in a thread (:class:`LiveFeatures`) and each tracked point goes
 out on ``/uvs/tracked_point`` (geometry_msgs/PointStamped: x = u, y = v in pixels, z = depth in
 metres, NaN without), as the seed's tracker publishes it. Stale joint_states
 (:class:`~uvs.ros.wam_client.StaleData`) or frames (:class:`~uvs.protocols.FeatureLost`) stop the
