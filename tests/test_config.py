@@ -14,7 +14,7 @@ from uvs.errors import ConfigError
 EXAMPLES = Path(__file__).parents[1] / "examples"
 
 
-@pytest.mark.parametrize("name", ["wam_3dof.toml", "wam_2dof.toml"])
+@pytest.mark.parametrize("name", ["wam_3dof.toml", "wam_2dof.toml", "wam_3dof_ros.toml"])
 def test_examples_are_valid(name: str) -> None:
     cfg = load_config(EXAMPLES / name)
     scene = cfg.servo_scene()
@@ -54,6 +54,21 @@ def test_arm_must_fit_the_robot(tmp_path: Path) -> None:
     path = _write(tmp_path, '[arm]\nrobot = "wam4"\nactive_joints = [1, 5]\n')
     with pytest.raises(ConfigError, match="4-DOF"):
         load_config(path)
+
+
+@pytest.mark.parametrize(
+    ("text", "problem"),
+    [
+        ('world = "ros"\n[cameras]\ncount = 2\n', "one camera"),
+        ('world = "ros"\n[tracker]\nname = "privileged"\n', "real tracker"),
+        ('world = "ros"\n[ros]\nregion = [300.0, 200.0]\n', "region and target together"),
+        ('world = "ros"\n[ros]\nregion = [1.0, 2.0, 3.0]\n', "4 corners"),
+        ('world = "ros"\n[ros]\nwam_namespace = "wam node"\n', "ros.wam_namespace"),
+    ],
+)
+def test_ros_world_settings_are_checked(tmp_path: Path, text: str, problem: str) -> None:
+    with pytest.raises(ConfigError, match=problem):
+        load_config(_write(tmp_path, text))
 
 
 def test_bad_config_exits_2_and_nothing_runs(tmp_path: Path, capsys) -> None:  # noqa: ANN001

@@ -109,3 +109,26 @@ def test_stale_joint_states_stop_the_uvs_node(tmp_path: Path) -> None:
     text = out.decode()
     assert servo.returncode == 1
     assert "uvs ros servo: stopped: joint_states are" in text and "Traceback" not in text
+
+
+@pytest.mark.slow
+def test_servo_config_with_world_ros_reaches_over_the_topics(tmp_path: Path) -> None:
+    """``uvs servo --config examples/wam_3dof_ros.toml``: the config's UVS node on a simulated
+    wam_node and camera (the task is the simulated system's pick)."""
+    from uvs.ros.launch import RosSystem, free_port
+
+    config = Path(__file__).parents[1] / "examples" / "wam_3dof_ros.toml"
+    with RosSystem("127.0.0.1", free_port(), tmp_path) as system:
+        system.env.update(_cache(tmp_path))
+        system.start_master()
+        system.start_uvs("sim-wam", ["sim-wam"])
+        done = subprocess.run(
+            [sys.executable, "-m", "uvs.cli.main", "servo", "--config", str(config), "--headless"],
+            env=system.env,
+            capture_output=True,
+            text=True,
+            timeout=240,
+        )
+    out = done.stdout.replace("\r", "\n")
+    assert done.returncode == 0, out[-3000:] + done.stderr[-2000:]
+    assert "uvs ros servo: reached" in out

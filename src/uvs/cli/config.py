@@ -54,6 +54,25 @@ class TrackerConfig(_Strict):
     )
 
 
+class RosConfig(_Strict):
+    """``world = "ros"``: the WAM and the camera over ROS (``uvs ros servo``'s settings)."""
+
+    wam_namespace: str = Field("/wam", pattern=r"^/[A-Za-z0-9_/]*$")
+    camera_namespace: str = Field("/camera", pattern=r"^/[A-Za-z0-9_/]*$")
+    region: list[float] | None = Field(
+        None, description="u v or 4 corners (8 numbers); default: the simulated system's pick"
+    )
+    stale_after: float = Field(0.5, gt=0, le=10, description="data age limit (s)")
+    connect_timeout: float = Field(20.0, gt=0, le=600, description="s")
+
+    @field_validator("region")
+    @classmethod
+    def _point_or_corners(cls, region: list[float] | None) -> list[float] | None:
+        if region is not None and len(region) not in (2, 8):
+            raise ValueError("u v, or 4 corners u1 v1 ... u4 v4")
+        return region
+
+
 class JacobianConfig(_Strict):
     delta: float = Field(0.15, gt=0, le=0.5, description="exploratory motion (rad)")
 
@@ -61,7 +80,7 @@ class JacobianConfig(_Strict):
 class RunConfig(_Strict):
     """Everything one servo run needs."""
 
-    world: Literal["geometric", "mujoco"] = "mujoco"
+    world: Literal["geometric", "mujoco", "ros"] = "mujoco"
     scene: Literal[tuple(SCENES)] = "3dof"  # type: ignore[valid-type]
     seed: int = 0
     target: list[float] | None = Field(None, description="goal features; default: random")
@@ -70,6 +89,7 @@ class RunConfig(_Strict):
     tracker: TrackerConfig = TrackerConfig()
     jacobian: JacobianConfig = JacobianConfig()
     servo: ServoConfig = ServoConfig()
+    ros: RosConfig = RosConfig()
 
     @model_validator(mode="after")
     def _arm_fits_robot(self) -> RunConfig:
@@ -80,6 +100,11 @@ class RunConfig(_Strict):
             )
         if self.arm.start is not None and len(self.arm.start) != robot.dof:
             raise ValueError(f"arm.start needs {robot.dof} joint angles")
+        if self.world == "ros":
+            if self.cameras.count != 1 or self.tracker.name == "privileged":
+                raise ValueError("world ros needs one camera (its topics) and a real tracker")
+            if (self.ros.region is None) != (self.target is None):
+                raise ValueError("world ros needs ros.region and target together (or neither)")
         return self
 
     def servo_scene(self) -> ServoScene:

@@ -117,7 +117,7 @@ def add_display_arguments(parser: argparse.ArgumentParser, default: bool | None)
         dest="gui",
         action="store_true",
         default=default,
-        help="pick the tracked region and target in a window (mujoco world)",
+        help="pick the tracked region and target in a window (mujoco and ros worlds)",
     )
     display.add_argument("--headless", dest="gui", action="store_false")
 

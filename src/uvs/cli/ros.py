@@ -136,7 +136,7 @@ def servo_settings(args: argparse.Namespace):  # noqa: ANN201 (uvs.ros.uvs_node.
     if (args.region is None) != (args.target is None):
         raise ParameterError("region", args.region, "--region and --target together")
     if args.gui:
-        _check_display()
+        check_display()
         if args.region is not None:
             raise ParameterError("region", args.region, "no --region/--target with --gui")
     elif args.real and args.region is None:
@@ -161,16 +161,20 @@ def servo_settings(args: argparse.Namespace):  # noqa: ANN201 (uvs.ros.uvs_node.
     )
 
 
-def _check_display() -> None:
+def check_display() -> None:
     if not os.environ.get("DISPLAY"):
         raise ParameterError("gui", True, "a display (DISPLAY is not set)")
 
 
 def run_servo(args: argparse.Namespace) -> int:
+    return serve(servo_settings(args))
+
+
+def serve(settings) -> int:  # noqa: ANN001 (uvs.ros.uvs_node.UvsSettings)
+    """Run the UVS node with validated ``settings``; 0 when it reached the goal."""
     from uvs.cli.demo import ProgressLine
     from uvs.ros.uvs_node import STOPS, run_uvs
 
-    settings = servo_settings(args)
     _interrupt_on_signals()
     print(
         f"uvs ros servo: {settings.robot.name} joints {list(settings.joints)} on "
@@ -206,7 +210,7 @@ def run_up(args: argparse.Namespace) -> int:
 
     make_tracker(args.tracker)
     if args.gui:
-        _check_display()
+        check_display()
     if not 0 <= args.port <= 65535:
         raise ParameterError("port", args.port, "0 .. 65535")
     port = args.port or free_port(args.address)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from uvs.cli.config import load_config
+from uvs.cli.config import ROBOTS, RunConfig, load_config
 from uvs.cli.demo import DemoOptions, add_display_arguments, run_demo
 
 
@@ -19,10 +19,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     cfg = load_config(args.config)
-    if cfg.world == "mujoco" and cfg.tracker.name != "privileged":
+    if cfg.world != "geometric" and cfg.tracker.name != "privileged":
         from uvs.tracking import make_tracker
 
         make_tracker(cfg.tracker.name)  # an unknown name fails here, before anything moves
+    if cfg.world == "ros":
+        return _over_ros(cfg, args.gui)
     opts = DemoOptions(
         seed=cfg.seed,
         out=args.out,
@@ -37,3 +39,29 @@ def run(args: argparse.Namespace) -> int:
         delta=cfg.jacobian.delta,
     )
     return 0 if run_demo(opts)["success"] else 1
+
+
+def _over_ros(cfg: RunConfig, gui: bool) -> int:
+    """The UVS node on the configured topics (``uvs ros servo`` with these settings)."""
+    from uvs.cli.ros import check_display, serve
+    from uvs.ros.task import Task
+    from uvs.ros.uvs_node import UvsSettings
+
+    if gui:
+        check_display()
+    task = None if cfg.ros.region is None else Task(cfg.ros.region, cfg.target)
+    settings = UvsSettings(
+        robot=ROBOTS[cfg.arm.robot](),
+        joints=tuple(j - 1 for j in cfg.arm.active_joints),
+        wam_namespace=cfg.ros.wam_namespace,
+        camera_namespace=cfg.ros.camera_namespace,
+        tracker=cfg.tracker.name,
+        depth=cfg.cameras.depth,
+        task=None if gui else task,
+        gui=gui,
+        servo=cfg.servo,
+        delta=cfg.jacobian.delta,
+        stale_after=cfg.ros.stale_after,
+        connect_timeout=cfg.ros.connect_timeout,
+    )
+    return serve(settings)
