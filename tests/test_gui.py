@@ -259,6 +259,14 @@ def drive(script: Callable[[], None], abort: threading.Event) -> Future:
     return ThreadPoolExecutor(1).submit(guarded)
 
 
+def mark_point(x: Xdo, gui: TaskGUI, uv: np.ndarray) -> None:
+    """The user presses ``p`` and clicks ``uv`` on the end effector; the GUI wants the target."""
+    x.key("p")
+    wait_for(lambda: gui.stage == "point")
+    x.click(*uv)
+    wait_for(lambda: gui.stage == "target")
+
+
 def pick_while(script: Callable[[], None], gui: TaskGUI, abort: threading.Event):  # noqa: ANN201
     """``gui.pick()`` here while the user's ``script`` runs; the selection, window closed."""
     done = drive(script, abort)
@@ -316,10 +324,7 @@ def test_pick_a_tracked_target_region_by_its_corners(x_env, world):
     x = Xdo(x_env, gui.window)
 
     def user() -> None:
-        x.key("p")
-        wait_for(lambda: gui.stage == "point")
-        x.click(*tool)
-        wait_for(lambda: gui.stage == "target")
+        mark_point(x, gui, tool)
         x.key("t")
         wait_for(lambda: gui.stage == "target-corners")
         for corner in corners:
@@ -470,10 +475,7 @@ def test_pick_then_run_to_the_target_under_the_gui(x_env):
     x = Xdo(x_env, gui.window)
 
     def user() -> None:
-        x.key("p")
-        wait_for(lambda: gui.stage == "point")
-        x.click(*tool)
-        wait_for(lambda: gui.stage == "target")
+        mark_point(x, gui, tool)
         x.click(*goal[:2])
         wait_for(lambda: gui.stage == "confirm")
         x.key("Return")

@@ -96,10 +96,13 @@ def _start_node(namespace: str, physics: str = "kinematic", *extra: str) -> subp
     )
 
 
-def _stop(proc: subprocess.Popen) -> None:
+def stop_node(proc: subprocess.Popen, timeout: float = 10.0) -> None:
+    """Ctrl-C a node process; killed if it has not ended within ``timeout``."""
+    if proc.poll() is not None:
+        return
     proc.send_signal(signal.SIGINT)
     try:
-        proc.wait(timeout=5)
+        proc.wait(timeout=timeout)
     except subprocess.TimeoutExpired:
         proc.kill()
         proc.wait()
@@ -111,7 +114,7 @@ def sim_wam(request: pytest.FixtureRequest, ros_env: dict[str, str]) -> Iterator
     physics = request.param
     node = _start_node(f"/{physics}/wam", physics, "--camera-namespace", f"/{physics}/camera")
     yield physics
-    _stop(node)
+    stop_node(node)
 
 
 @pytest.fixture(scope="module")
@@ -334,7 +337,7 @@ def test_stale_joint_states_stop_the_client(ros_env: dict[str, str]) -> None:
         arm = WamClient(wam7(), (1, 3), namespace="/stale", stale_after=0.3, connect_timeout=20)
         arm.joint_positions()
     finally:
-        _stop(node)
+        stop_node(node)
     time.sleep(0.5)
     with pytest.raises(StaleData, match="old"):
         arm.joint_positions()
@@ -458,7 +461,7 @@ def test_stale_camera_frames_stop_the_uvs_node(ros_node: None) -> None:
     finally:
         publishing.clear()
         servo.kill()
-        _stop(node)
+        stop_node(node)
     assert servo.returncode == 1, out
     assert (
         "uvs ros servo: stopped: camera 0 stopped delivering frames: the newest frame on "

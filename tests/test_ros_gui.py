@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import os
 import shutil
-import signal
 import subprocess
 import sys
 import time
@@ -17,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from test_gui import TIMEOUT, Xdo, wait_for
+from test_ros import stop_node
 
 from uvs.interface.gui import PANEL_HEIGHT
 from uvs.ros.env import RosUnavailable, import_ros
@@ -97,16 +97,6 @@ def _watch(env: dict[str, str], path: Path) -> subprocess.Popen:
     )
 
 
-def _stop(process: subprocess.Popen) -> None:
-    if process.poll() is None:
-        process.send_signal(signal.SIGINT)
-        try:
-            process.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait()
-
-
 def _gui_env(display: str) -> dict[str, str]:
     return {"DISPLAY": display, "QT_QPA_PLATFORM": "xcb"}
 
@@ -182,7 +172,7 @@ def test_servo_gui_picks_pauses_and_reaches(xvfb_display: str, ros_home: Path) -
             resumed = time.monotonic()
             assert servo.wait(timeout=RUN_TIMEOUT) == 0, log.read_text()[-3000:]
         finally:
-            _stop(watcher)
+            stop_node(watcher)
     text = log.read_text()
     assert joints.moved(resumed) > 10 * STILL  # it went on after the pause
     assert "uvs ros servo: reached" in text and "Traceback" not in text
@@ -224,8 +214,8 @@ def test_up_gui_refuses_a_target_without_depth_and_stops_on_s(
         assert up.wait(timeout=TIMEOUT) == 1
     finally:
         if watcher is not None:
-            _stop(watcher)
-        _stop(up)
+            stop_node(watcher)
+        stop_node(up)
     text = log.read_text()
     assert "uvs ros servo: stopped: stop key" in text, text[-3000:]
     assert "Traceback" not in text and "uvs ros up: stopped" in text
