@@ -8,7 +8,7 @@ Starts its own rosmaster (127.0.0.1, a free port, a temp ROS_HOME) and ``uvs ros
 - the same 3-DOF reach (esm tracker, seed's cube pick and goal), over ROS (``uvs ros servo``'s
   ``run_uvs``) and in-process on a MuJoCo world paced to wall time: per step, the overhead
   (wall time of a step minus its commanded duration T) and the age of the tracked frame when
-  the servo reads it. Medians, with ratios ROS / in-process.
+  the servo reads it. Medians, with the ROS - in-process difference and ratio.
 Reference (shared/reference/ros.md, this platform): Image 640x480 rgb8 at 30 Hz 2.4-2.9 ms
 median latency; JointState at 500 Hz 0.14-0.24 ms.
 """
@@ -138,9 +138,9 @@ def main() -> None:
     (ros_over, ros_age), (loc_over, loc_age) = ros.medians(), local.medians()
     print(f"servo over ROS:   {len(ros.ends)} steps ({ros_reason})")
     print(f"servo in-process: {len(local.ends)} steps ({local_reason})")
-    print(
+    print(  # a difference: the in-process overhead can be ~0, where a ratio means nothing
         f"step overhead beyond T={config.step_duration} s: ROS {ros_over * 1e3:6.1f} ms, "
-        f"in-process {loc_over * 1e3:6.1f} ms, ratio {ros_over / loc_over:5.2f}"
+        f"in-process {loc_over * 1e3:6.1f} ms, ROS costs {(ros_over - loc_over) * 1e3:+.1f} ms"
     )
     print(
         f"tracked frame age at measure:   ROS {ros_age * 1e3:6.1f} ms, "
