@@ -286,6 +286,33 @@ def test_hold_false_idles_and_hold_true_holds_again(client) -> None:  # noqa: AN
     assert drift < SLACK[client.physics][0]
 
 
+def test_gravity_comp_false_lets_the_idle_mujoco_arm_fall(client) -> None:  # noqa: ANN001
+    """gravity_comp(false) with hold_joint_pos(false): nothing holds the shoulder up (on MuJoCo;
+    the kinematic arm has no gravity); gravity_comp(true) and hold again restore it."""
+    rospy = import_ros("rospy")
+    from uvs.ros.messages import load
+
+    srvs = load("wam_srvs")
+    hold = rospy.ServiceProxy(f"{client.ns}/hold_joint_pos", srvs.Hold)
+    gravity = rospy.ServiceProxy(f"{client.ns}/gravity_comp", srvs.GravityComp)
+    start = client.joint_positions()
+    hold(False)
+    time.sleep(0.5)
+    compensated = np.abs(client.joint_positions() - start).max()
+    gravity(False)
+    time.sleep(0.5)
+    fallen = np.abs(client.joint_positions() - start).max()
+    gravity(True)
+    hold(True)
+    client.move_to(start)
+    assert compensated < 0.05  # idle, compensated: it barely moves
+    if client.physics == "mujoco":
+        assert fallen > 0.1
+    else:
+        assert fallen < 1e-3  # no gravity: only the last move's settling
+    np.testing.assert_allclose(client.joint_positions(), start, atol=5e-3)  # restored
+
+
 KILLED_CLIENT = """
 import sys, time, numpy as np
 from uvs.robots import wam7

@@ -142,8 +142,14 @@ class MujocoWamNode:
     ):
         self.sim = mujoco_wam(seed)
         arm = self.sim.arm
+        controller = arm.controller
         self.node = SimWamNode(
-            arm.subset.robot, arm, namespace, efforts=arm.joint_torques, idle=arm.controller.idle
+            arm.subset.robot,
+            arm,
+            namespace,
+            efforts=arm.joint_torques,
+            idle=controller.idle,
+            gravity=lambda on: setattr(controller, "compensate_gravity", on),
         )
         self.camera = SimRealSense(self.sim.world, self.node.lock, camera_namespace, camera_rate)
         self.node.ready = self.camera.ready

@@ -41,7 +41,8 @@ class SimWamNode:
     ``efforts`` gives the commanded torques published as joint_states' effort (zeros without).
     ``idle`` lets the arm go (the MuJoCo controller's gravity compensation only, on which it
     coasts or drifts freely); without it, the kinematic arm, which has no dynamics, stays where
-    it is, as a perfectly gravity-compensated arm at rest would. :attr:`ready` is asked before
+    it is, as a perfectly gravity-compensated arm at rest would. ``gravity(on)`` switches the
+    arm's gravity compensation (``gravity_comp``). :attr:`ready` is asked before
     every control tick; while it is false the simulation waits (joint_states still go out).
     """
 
@@ -52,8 +53,10 @@ class SimWamNode:
         namespace: str = "/wam",
         efforts: Callable[[], np.ndarray] | None = None,
         idle: Callable[[], None] | None = None,
+        gravity: Callable[[bool], None] | None = None,
     ):
         self.robot, self.arm, self.ns = robot, arm, namespace.rstrip("/")
+        self._set_gravity = gravity or (lambda _on: None)  # the kinematic arm has no gravity
         self.efforts = efforts or (lambda: np.zeros(robot.dof))
         self.idle = idle or arm.stop
         self.ready: Callable[[], bool] = lambda: True  # e.g. not while a camera frame is due
@@ -165,7 +168,9 @@ class SimWamNode:
         return self._srv_response["hold"]()
 
     def _on_gravity(self, req):  # noqa: ANN001, ANN202
-        self.gravity = bool(req.gravity)
+        with self.lock:
+            self.gravity = bool(req.gravity)
+            self._set_gravity(self.gravity)
         return self._srv_response["gravity"]()
 
     # --- control loop ---------------------------------------------------------------------

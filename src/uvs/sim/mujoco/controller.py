@@ -104,6 +104,7 @@ class WamController:
         self.peak_torque = model.actuator_ctrlrange[:, 1].copy()
         self.control = np.zeros(self.dof)  # this tick's controller torque, before gravity
         self.feedforward = feedforward
+        self.compensate_gravity = True  # wam_node's gravity_comp service switches it
         self.hold()
 
     # --- references -----------------------------------------------------------------------
@@ -182,7 +183,7 @@ class WamController:
             self._integral[mask] = 0.0
             tau = np.where(mask, self._velocity_pid(q), tau)
         self.control = _clip(tau, self.torque_limits)
-        tau = self.control + self.gravity(q)
+        tau = self.control + (self.gravity(q) if self.compensate_gravity else 0.0)
         if self.feedforward is not None:  # reference velocity: v_ref on velocity joints
             qd_ref = np.where(self._velocity_mask, self._v_ref, self._qd_ref)
             tau = tau + self.feedforward(self._q_ref.copy(), qd_ref)
