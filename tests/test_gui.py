@@ -314,6 +314,40 @@ def test_pick_a_point_and_a_target_by_clicking(x_env, world):
 
 
 @needs_x
+def test_pick_on_the_webcam_backend(x_env, tmp_path):
+    """The same window over :class:`~uvs.hardware.Webcam` (OpenCV's VideoCapture, here reading a
+    recorded clip where a device would stream): the GUI needs nothing but a Camera."""
+    from uvs.hardware.webcam import Webcam
+
+    path = tmp_path / "webcam.avi"
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 30, (W, H))
+    rng = np.random.default_rng(0)
+    scene_bgr = cv2.GaussianBlur(rng.integers(0, 255, (H, W, 3), dtype=np.uint8), (0, 0), 3)
+    for _ in range(1500):  # 50 s at the GUI's pace: ample for the script
+        writer.write(scene_bgr)
+    writer.release()
+    camera = Webcam(str(path))
+    assert (camera.intrinsics.width, camera.intrinsics.height) == (W, H)
+    abort = threading.Event()
+    gui = TaskGUI(DeadlineCamera(camera, abort), window="uvs webcam test")
+    x = Xdo(x_env, gui.window)
+    tool, target = np.array([200.0, 150.0]), np.array([420.0, 330.0])
+
+    def user() -> None:
+        mark_point(x, gui, tool)
+        x.click(*target)
+        wait_for(lambda: gui.stage == "confirm")
+        x.key("Return")
+
+    try:
+        selection = pick_while(user, gui, abort)
+    finally:
+        camera.close()
+    np.testing.assert_allclose(selection.region[0], tool, atol=2)
+    np.testing.assert_allclose(selection.target, target, atol=2)
+
+
+@needs_x
 @needs_render
 def test_pick_a_tracked_target_region_by_its_corners(x_env, world):
     abort = threading.Event()
