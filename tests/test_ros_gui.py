@@ -219,3 +219,35 @@ def test_up_gui_refuses_a_target_without_depth_and_stops_on_s(
     text = log.read_text()
     assert "uvs ros servo: stopped: stop key" in text, text[-3000:]
     assert "Traceback" not in text and "uvs ros up: stopped" in text
+
+
+def test_servo_gui_follows_a_tracked_target_region(xvfb_display: str, ros_home: Path) -> None:
+    """sim-wam + ``servo --gui --no-depth``: c and the face's corners, then t and four corners
+    of a floor patch the face can reach in the image; the target is tracked on its own topic
+    and the face reaches it (the face hides the patch as it arrives: its last position holds)."""
+    from uvs.ros.launch import RosSystem, free_port
+
+    corners, _ = _task()
+    patch = np.array([292.0, 345.0]) + 20.0 * np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]])
+    log = ros_home / "servo.out"
+    with RosSystem("127.0.0.1", free_port(), ros_home) as system, log.open("w") as out:
+        system.env.update(_gui_env(xvfb_display), XDG_CACHE_HOME=str(ros_home / "cache"))
+        system.start_master()
+        system.start_uvs("sim-wam", ["sim-wam"])
+        servo = system.start_uvs("servo", ["servo", "--gui", "--no-depth"], out)
+        x = Xdo(xvfb_display, WINDOW)
+        x.id  # noqa: B018 (waits until the window is mapped)
+
+        def target_region() -> None:
+            x.key("t")
+            for corner in patch:
+                time.sleep(0.4)
+                x.click(*corner)
+
+        _pick(x, corners, target_region)
+        x.key("Return")
+        _wait_log(log, "step   2", servo, RUN_TIMEOUT)
+        assert system.advertised("/uvs/tracked_target")
+        assert servo.wait(timeout=RUN_TIMEOUT) == 0, log.read_text()[-3000:]
+    text = log.read_text()
+    assert "uvs ros servo: reached" in text and "Traceback" not in text

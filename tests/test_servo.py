@@ -13,7 +13,7 @@ from uvs.control.records import StepRecord
 from uvs.control.safety import clip_velocity, limit_step
 from uvs.control.servo import Servo, ServoConfig
 from uvs.errors import ConfigError, ParameterError, validated
-from uvs.protocols import JointLimits
+from uvs.protocols import FeatureLost, JointLimits
 from uvs.sim.geometric import GeometricWorld
 from uvs.sim.scenes import ServoScene, scene
 
@@ -344,6 +344,35 @@ def test_servo_follows_a_target_source_that_moves():
     assert len(plans) == 2
     np.testing.assert_allclose(plans[-1], goal, atol=1e-9)
     np.testing.assert_allclose(result.waypoints[-1], goal, atol=1e-9)
+
+
+def test_a_target_source_lost_near_the_end_keeps_its_last_position():
+    """The tool hides a tracked target as it arrives: the servo finishes on the last goal."""
+    world, holder = _world(noise=0.0, seed=47), _world(noise=0.0, seed=48)
+    holder.arm.move_to(holder.sample_target(np.random.default_rng(49))[0])
+    last_seen = holder.sensor.measure()
+
+    class HiddenAfterStep5:
+        steps = 0
+
+        def on_step(self, record) -> None:  # noqa: ANN001
+            self.steps = record.step
+
+    counter = HiddenAfterStep5()
+    original = holder.sensor.measure
+
+    def measure() -> np.ndarray:
+        if counter.steps >= 5:
+            raise FeatureLost("the tracker of camera 0 lost its target")
+        return original()
+
+    holder.sensor.measure = measure
+    J = explore_jacobian(world.arm, world.sensor, delta=DELTA)
+    result = Servo(world.arm, world.sensor, world.layout, ServoConfig(), [counter]).run(
+        holder.sensor, J
+    )
+    assert result.success and result.steps > 5, result
+    np.testing.assert_allclose(result.goal, last_seen, atol=1e-9)
 
 
 def test_model_based_servo_reaches():

@@ -104,7 +104,8 @@ class Servo:
         """Servo to ``goal`` starting from the estimate ``jacobian`` (ignored with a model).
 
         ``goal`` is a feature vector, or a source to follow (e.g. trackers on a target region):
-        it is measured every step and the waypoints ahead move with it. Ends on success, the
+        it is measured every step and the waypoints ahead move with it; once it is lost (the
+        tool may hide it as it arrives) its last position is the goal. Ends on success, the
         step budget, divergence, lost features or a stop request; the arm is stopped in every
         case.
         """
@@ -122,14 +123,18 @@ class Servo:
             uniformity=cfg.bezier_uniformity,
             direction=self._up_direction() if cfg.bezier_turn > 0 else None,
         )
-        path, planned_goal, shown_goal = planned, goal, None
+        path, planned_goal, shown_goal, target_hidden = planned, goal, None, False
         ramp = np.linspace(0.0, 1.0, len(planned))[:, None]  # the start stays, the end follows
         index, phase, growing, steps = 1, "waypoint", 0, 0
         error, reason = layout.image_error(goal - y), "step budget"
         try:
             while True:
-                if target_source is not None:
-                    goal = self._goal(target_source.measure())
+                if target_source is not None and not target_hidden:
+                    try:
+                        goal = self._goal(target_source.measure())
+                    except FeatureLost as exc:  # e.g. the tool now hides it
+                        log.warning("target lost (%s): servoing to its last position", exc)
+                        target_hidden = True
                     path = planned + ramp * (goal - planned_goal)
                 if shown_goal is None or layout.image_error(goal - shown_goal) > 1.0:
                     self._plan(path, goal)

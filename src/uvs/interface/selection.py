@@ -19,20 +19,19 @@ TARGET_DEPTH_RADIUS = 4  # px: the goal depth is the median over a 9 x 9 window 
 
 
 def pick_selection(
-    cameras: Mapping[str, Camera], depth: bool, title: str, *, tracked_targets: bool = True
+    cameras: Mapping[str, Camera], depth: bool, title: str
 ) -> tuple[TaskGUI, list[np.ndarray], np.ndarray, list[np.ndarray] | None]:
     """Ask the user, in a window ``"<title>: camera <name>"`` per camera, what to track and where
     to go. Returns the first camera's GUI (it then shows the run; the others are closed), the
     regions (a point or 4 corners per camera), the goal (u, v[, z] per camera) and the target
     regions (4 corners per camera, or None: a fixed target).
 
-    A pick is refused, and asked again, when the target has no valid depth (with ``depth``),
-    when it is a target region without ``tracked_targets``, or when it is not of the same kind
-    (point or region) as in the first camera. Raises :class:`~uvs.interface.gui.QuitRequested`
-    if the user quits.
+    A pick is refused, and asked again, when the target has no valid depth (with ``depth``) or
+    when it is not of the same kind (point or region) as in the first camera. Raises
+    :class:`~uvs.interface.gui.QuitRequested` if the user quits.
     """
     regions, goal, targets, guis = [], [], [], []
-    kind = None if tracked_targets else False  # whether the target is a tracked region
+    kind = None  # whether the target is a tracked region: the first camera's pick decides
     try:
         for name, camera in cameras.items():
             guis.append(TaskGUI(camera, window=f"{title}: camera {name}"))
@@ -75,4 +74,4 @@ def _kind_problem(picked: Selection, target_region: bool | None) -> str | None:
         return None
     if target_region:
         return "the target must be a tracked region (t), as in the first camera"
-    return "the target must be a clicked point here, not a tracked region"
+    return "the target must be a clicked point, as in the first camera"

@@ -43,6 +43,7 @@ if TYPE_CHECKING:
 log = logging.getLogger(__name__)
 
 POINT_TOPIC = "/uvs/tracked_point"
+TARGET_TOPIC = "/uvs/tracked_target"  # a target region's tracked centre (GUI pick with ``t``)
 # Why a run can stop before the servo ends it itself: the CLI reports these as one line.
 STOPS = (StaleData, StaleFrames, FeatureLost, TimeoutError, StopRequested)
 
@@ -205,6 +206,7 @@ class UvsSession:
     features: LiveFeatures
     goal: np.ndarray
     view: GuiRun | None = None
+    target: LiveFeatures | None = None  # a tracked target region: the goal follows it
 
     def run(self, observers: Sequence[Observer] = ()) -> ServoResult:
         """Explore the Jacobian, then servo to the goal (the arm is stopped in every case)."""
@@ -214,7 +216,7 @@ class UvsSession:
             J0 = explore_jacobian(self.arm, self.features, s.delta)
             log.info("initial Jacobian %s", J0.tolist())
             servo = Servo(self.arm, self.features, self.features.layout, s.servo, observers)
-            return servo.run(self.goal, J0)
+            return servo.run(self.goal if self.target is None else self.target, J0)
         finally:
             self.arm.stop()
 
@@ -222,6 +224,8 @@ class UvsSession:
         if self.view is not None:
             self.view.gui.close()
         self.features.close()
+        if self.target is not None:
+            self.target.close()
         self.arm.close()
 
 
@@ -242,21 +246,31 @@ def connect(settings: UvsSettings, node_name: str = "uvs_servo") -> UvsSession:
         stale_after=s.stale_after,
         connect_timeout=s.connect_timeout,
     )
-    gui = None
+    gui, target_region, started = None, None, []
     try:
         camera = RosCamera(
             s.camera_namespace, depth=s.depth, timeout=s.connect_timeout, stale_after=s.stale_after
         )
         if s.gui:
-            gui, task = _pick(camera, s)
+            gui, task, target_region = _pick(camera, s)
         else:
             task = s.task or wait_for_task(timeout=s.connect_timeout)
         features = LiveFeatures(camera, make_tracker(s.tracker), depth=s.depth)
         goal = features.layout.check_target(task.target, "target")
         features.start(task.region)
+        started.append(features)
+        target = None
+        if target_region is not None:
+            target = LiveFeatures(
+                camera, make_tracker(s.tracker), depth=s.depth, topic=TARGET_TOPIC
+            )
+            target.start(target_region)
+            started.append(target)
     except BaseException:
         if gui is not None:
             gui.close()
+        for tracking in started:
+            tracking.close()
         arm.close()
         raise
     log.info("tracking %s with %s; goal %s", task.region.tolist(), s.tracker, goal.tolist())
@@ -264,20 +278,18 @@ def connect(settings: UvsSettings, node_name: str = "uvs_servo") -> UvsSession:
         return UvsSession(s, arm, features, goal)
     view = arm.clock = GuiRun(gui, features, goal)
     gui.arm = arm  # stopped on pause
-    return UvsSession(s, arm, features, goal, view)
+    return UvsSession(s, arm, features, goal, view, target)
 
 
-def _pick(camera: RosCamera, settings: UvsSettings) -> tuple[TaskGUI, Task]:
-    """The user's pick in the task GUI on ``camera`` (its window then shows the run)."""
+def _pick(camera: RosCamera, settings: UvsSettings) -> tuple[TaskGUI, Task, np.ndarray | None]:
+    """The user's pick in the task GUI on ``camera`` (its window then shows the run), and the
+    target region when the user chose to track the target (``t``)."""
     from uvs.interface.selection import pick_selection
 
-    gui, regions, goal, _ = pick_selection(
-        {settings.camera_namespace: camera},
-        settings.depth,
-        "uvs ros servo",
-        tracked_targets=False,
+    gui, regions, goal, targets = pick_selection(
+        {settings.camera_namespace: camera}, settings.depth, "uvs ros servo"
     )
-    return gui, Task(regions[0], goal)
+    return gui, Task(regions[0], goal), None if targets is None else targets[0]
 
 
 def run_uvs(
