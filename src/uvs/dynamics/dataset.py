@@ -107,7 +107,9 @@ def save_dataset(data: Dataset, path: str | Path) -> Path:
     return path
 
 
-def _read(path: Path) -> dict:
+def read_json(path: Path, kind: str = "dataset") -> dict:
+    """The JSON object in ``path`` (``.gz``: compressed); a missing, unreadable or non-object
+    file raises :class:`ParameterError` naming it as a ``kind``."""
     try:
         if path.suffix == ".gz":
             with gzip.open(path, "rt", encoding="utf-8") as f:
@@ -115,9 +117,9 @@ def _read(path: Path) -> dict:
         else:
             doc = json.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
-        raise ParameterError("dataset", str(path), "an existing file") from None
+        raise ParameterError(kind, str(path), "an existing file") from None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ParameterError(f"{path}", "unreadable", f"a JSON dataset ({exc})") from None
+        raise ParameterError(f"{path}", "unreadable", f"a JSON {kind} ({exc})") from None
     if not isinstance(doc, dict):
         raise ParameterError(f"{path}", type(doc).__name__, "a JSON object")
     return doc
@@ -137,7 +139,7 @@ def _array(path: Path, doc: dict, name: str) -> np.ndarray:
 def load_dataset(path: str | Path, robot: RobotDescription | None = None) -> Dataset:
     """Read and validate a dataset; with ``robot``, also check it was recorded on that arm."""
     path = Path(path)
-    doc = _read(path)
+    doc = read_json(path)
     for name in ("robot", "joint_names"):
         if name not in doc:
             raise ParameterError(f"{path}: {name}", "missing", f"a field {name!r}")

@@ -17,6 +17,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from uvs.dynamics.dataset import read_json
 from uvs.dynamics.regressor import rigid_body_regressor
 from uvs.dynamics.samples import Samples
 from uvs.errors import ParameterError, positive
@@ -233,14 +234,9 @@ def save_model(model: TorqueModel, path: str | Path) -> Path:
 def load_model(path: str | Path, robot: RobotDescription) -> TorqueModel:
     """Read a model saved by :func:`save_model` for ``robot``; refuse another arm's model."""
     path = Path(path).with_suffix(".json")
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ParameterError("model", str(path), "an existing model file") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ParameterError(f"{path}", "unreadable", f"a JSON model file ({exc})") from None
-    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
-        raise ParameterError(f"{path}: format", doc.get("format") if doc else doc, FORMAT)
+    doc = read_json(path, "model file")
+    if doc.get("format") != FORMAT:
+        raise ParameterError(f"{path}: format", doc.get("format"), FORMAT)
     if doc.get("robot") != robot.name or doc.get("dof") != robot.dof:
         raise ParameterError(
             f"{path}: robot", f"{doc.get('robot')} ({doc.get('dof')} joints)", robot.name

@@ -64,7 +64,6 @@ class SimWamNode:
         self.lock = threading.Lock()
         self.mode = "hold"  # hold, idle, velocity, position, move
         self.last_stream = -np.inf  # clock time of the last real-time command
-        self.gravity = True
         self._setup_ros()
 
     def _setup_ros(self) -> None:
@@ -169,8 +168,7 @@ class SimWamNode:
 
     def _on_gravity(self, req):  # noqa: ANN001, ANN202
         with self.lock:
-            self.gravity = bool(req.gravity)
-            self._set_gravity(self.gravity)
+            self._set_gravity(bool(req.gravity))
         return self._srv_response["gravity"]()
 
     # --- control loop ---------------------------------------------------------------------
