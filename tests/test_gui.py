@@ -13,11 +13,11 @@ import cv2
 import numpy as np
 import pytest
 
-from uvs.control.features import FeatureLayout
 from uvs.control.jacobian import explore_jacobian
 from uvs.control.records import StepRecord
 from uvs.control.servo import Servo, ServoConfig, StopRequested
 from uvs.control.trajectory import waypoints
+from uvs.features.layout import FeatureLayout
 from uvs.interface.gui import PANEL_HEIGHT, QuitRequested, TaskGUI, corners_problem
 from uvs.interface.overlay import (
     BANNER_COLOR,

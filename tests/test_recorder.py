@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from matplotlib.image import imread
 
-from uvs.control.features import FeatureLayout
 from uvs.control.records import StepRecord
+from uvs.features.layout import FeatureLayout
 from uvs.interface.plots import depth_colors, plot_camera_view
 from uvs.interface.recorder import RunRecorder, read_steps
 

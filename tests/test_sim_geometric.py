@@ -7,9 +7,9 @@ import dataclasses
 import numpy as np
 import pytest
 
+from uvs.clock import SimClock
 from uvs.errors import ParameterError
 from uvs.robots import ActiveSubset, wam7
-from uvs.sim.clock import SimClock
 from uvs.sim.geometric import GeometricWorld, PointSensor, SimArm
 from uvs.sim.scenes import scene
 

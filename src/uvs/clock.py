@@ -1,8 +1,12 @@
-"""Wall-clock time, for real robots and ROS clients (simulations use ``uvs.sim.clock``)."""
+"""The clocks: wall time (real robots, ROS clients), simulation time (deterministic, as fast as
+the machine goes) and simulation time paced to the wall clock (the GUI, ROS simulation)."""
 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
+
+from uvs.errors import positive
 
 
 class WallClock:
@@ -14,3 +18,48 @@ class WallClock:
     def sleep(self, seconds: float) -> None:
         if seconds > 0:
             time.sleep(seconds)
+
+
+class SimClock:
+    """Simulation time. ``sleep`` steps every subscribed system once per period."""
+
+    def __init__(self, period: float = 0.002):
+        self.period = positive("period", period)
+        self._ticks = 0
+        self._systems: list[Callable[[float], None]] = []
+
+    def subscribe(self, step: Callable[[float], None]) -> None:
+        """Call ``step(period)`` on every tick."""
+        self._systems.append(step)
+
+    def now(self) -> float:
+        return self._ticks * self.period
+
+    def tick(self) -> None:
+        for step in self._systems:
+            step(self.period)
+        self._ticks += 1
+
+    def sleep(self, seconds: float) -> None:
+        for _ in range(max(0, round(seconds / self.period))):
+            self.tick()
+
+
+class RealtimeClock(SimClock):
+    """A :class:`SimClock` whose ticks wait for the wall clock: ``speed`` sim seconds per second.
+
+    Simulation stays deterministic (same ticks, same results); only the pacing differs.
+    """
+
+    def __init__(self, period: float = 0.002, speed: float = 1.0):
+        super().__init__(period)
+        self.speed = positive("speed", speed)
+        self._wall_start: float | None = None
+
+    def tick(self) -> None:
+        if self._wall_start is None:
+            self._wall_start = time.perf_counter() - self.now() / self.speed
+        super().tick()
+        ahead = self._wall_start + self.now() / self.speed - time.perf_counter()
+        if ahead > 0:
+            time.sleep(ahead)

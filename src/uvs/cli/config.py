@@ -18,10 +18,8 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 
 from uvs.control.servo import ServoConfig
 from uvs.errors import ConfigError, validated
-from uvs.robots import wam4, wam7
+from uvs.robots import ROBOTS
 from uvs.sim.scenes import SCENES, ServoScene
-
-ROBOTS = {"wam7": wam7, "wam4": wam4}
 
 
 class _Strict(BaseModel):

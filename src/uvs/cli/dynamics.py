@@ -6,9 +6,7 @@ import argparse
 
 import numpy as np
 
-from uvs.robots import wam4, wam7
-
-ROBOTS = {"wam7": wam7, "wam4": wam4}
+from uvs.robots import ROBOTS
 
 
 def register(sub: argparse._SubParsersAction) -> None:

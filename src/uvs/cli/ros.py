@@ -11,9 +11,8 @@ import time
 from pathlib import Path
 
 from uvs.errors import ParameterError
-from uvs.robots import wam4, wam7
+from uvs.robots import ROBOTS
 
-ROBOTS = {"wam7": wam7, "wam4": wam4}
 PHYSICS = ("mujoco", "kinematic")
 
 

@@ -15,12 +15,12 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, PositiveFloat, PositiveInt
 
 from uvs.control.broyden import broyden_update
-from uvs.control.features import FeatureLayout
 from uvs.control.records import Observer, StepRecord
 from uvs.control.safety import clip_norm, clip_velocity, limit_step
 from uvs.control.solvers import solve
 from uvs.control.trajectory import convergence_target, waypoints
 from uvs.errors import ParameterError
+from uvs.features.layout import FeatureLayout
 from uvs.protocols import Arm, FeatureLost, FeatureSource
 
 log = logging.getLogger(__name__)

@@ -15,7 +15,7 @@ import numpy as np
 from uvs.control.jacobian import explore_jacobian
 from uvs.control.records import Observer
 from uvs.control.servo import Servo, ServoConfig, ServoResult
-from uvs.control.vision import TrackedFeatures
+from uvs.features.tracked import TrackedFeatures
 from uvs.protocols import FeatureSource
 from uvs.sim.mujoco.picking import facing_face, point_sensor
 from uvs.sim.mujoco.world import CAMERA_SETS, MujocoWorld

@@ -17,9 +17,9 @@ from typing import Protocol
 import cv2
 import numpy as np
 
-from uvs.control.features import FeatureLayout
 from uvs.control.records import StepRecord
 from uvs.control.servo import StopRequested
+from uvs.features.layout import FeatureLayout
 from uvs.interface.overlay import (
     CONDITION_LIMIT,
     OverlayView,
@@ -64,7 +64,7 @@ class Selection:
 
 
 class TrackedFrames(Protocol):
-    """The newest frame and track state per camera (``uvs.control.vision.TrackedFeatures``)."""
+    """The newest frame and track state per camera (``uvs.features.tracked.TrackedFeatures``)."""
 
     frames: Sequence[Frame | None]
     states: Sequence[TrackState | None]

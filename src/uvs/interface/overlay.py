@@ -12,8 +12,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from uvs.control.features import FeatureLayout
 from uvs.control.records import StepRecord
+from uvs.features.layout import FeatureLayout
 from uvs.interface.plots import depth_colors
 from uvs.protocols import TrackState
 

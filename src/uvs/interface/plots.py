@@ -16,8 +16,8 @@ from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
-from uvs.control.features import FeatureLayout
 from uvs.control.records import StepRecord
+from uvs.features.layout import FeatureLayout
 
 SUCCESS_THRESHOLD_PX = 1.0
 _DEPTH_CMAP = colormaps["viridis_r"]  # reversed: the nearest depth gets the lightest colour

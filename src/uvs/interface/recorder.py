@@ -11,8 +11,8 @@ from typing import Any
 
 import numpy as np
 
-from uvs.control.features import FeatureLayout
 from uvs.control.records import StepRecord
+from uvs.features.layout import FeatureLayout
 from uvs.interface.plots import plot_camera_view, plot_condition, plot_errors, plot_joints
 from uvs.interface.trace import JointTrace
 

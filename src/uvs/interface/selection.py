@@ -11,7 +11,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from uvs.control.vision import region_depth
+from uvs.features.depth import region_depth
 from uvs.interface.gui import Selection, TaskGUI
 from uvs.protocols import Camera
 

@@ -8,8 +8,8 @@ import cv2
 import numpy as np
 from PIL import Image
 
-from uvs.control.features import FeatureLayout
 from uvs.control.records import StepRecord
+from uvs.features.layout import FeatureLayout
 from uvs.interface.overlay import OverlayView, draw_overlay, view_from
 from uvs.protocols import Frame, TrackState
 

@@ -19,11 +19,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from uvs.clock import SimClock
 from uvs.errors import ParameterError, finite_vector
 from uvs.robots import ActiveSubset, RobotDescription
 from uvs.ros.env import import_ros
 from uvs.ros.messages import load
-from uvs.sim.clock import SimClock
 from uvs.sim.geometric import SimArm
 
 if TYPE_CHECKING:

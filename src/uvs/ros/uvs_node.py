@@ -27,7 +27,8 @@ from uvs.clock import WallClock
 from uvs.control.jacobian import explore_jacobian
 from uvs.control.records import Observer, StepRecord
 from uvs.control.servo import Servo, ServoConfig, ServoResult, StopRequested
-from uvs.control.vision import TrackedFeatures, region_depth
+from uvs.features.depth import region_depth
+from uvs.features.tracked import TrackedFeatures
 from uvs.interface.overlay import OverlayView, view_from
 from uvs.protocols import FeatureLost, Frame, Tracker, TrackState
 from uvs.robots import RobotDescription

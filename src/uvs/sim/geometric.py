@@ -12,12 +12,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uvs.control.features import FeatureLayout
+from uvs.clock import SimClock
 from uvs.errors import ParameterError, finite_vector, positive
+from uvs.features.layout import FeatureLayout
 from uvs.geometry import PinholeCamera
 from uvs.protocols import Arm, JointLimits
 from uvs.robots.description import ActiveSubset
-from uvs.sim.clock import SimClock
 from uvs.sim.scenes import ServoScene
 
 

@@ -14,7 +14,7 @@ import numpy as np
 
 from uvs.errors import choice
 from uvs.geometry import Intrinsics, PinholeCamera, StereoRig
-from uvs.robots import ActiveSubset, RobotDescription, wam4, wam7
+from uvs.robots import ActiveSubset, RobotDescription, robot
 
 # A RealSense-like colour stream: 640 x 480, fx ~ fy ~ 610.
 REALSENSE_640 = Intrinsics(fx=610.0, fy=610.0, cx=319.5, cy=239.5, width=640, height=480)
@@ -38,7 +38,7 @@ class ServoScene:
     robot_name: str = "wam7"
 
     def robot(self) -> RobotDescription:
-        return {"wam7": wam7, "wam4": wam4}[choice("robot", self.robot_name, ("wam7", "wam4"))]()
+        return robot(self.robot_name)
 
     def subset(self) -> ActiveSubset:
         return ActiveSubset(self.robot(), self.active, locked=self.start, marker=self.marker)

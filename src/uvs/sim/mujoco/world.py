@@ -15,11 +15,11 @@ import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from uvs.clock import RealtimeClock, SimClock
 from uvs.errors import ParameterError, choice, finite_vector
 from uvs.geometry import Intrinsics, PinholeCamera
 from uvs.protocols import JointLimits
 from uvs.robots import ActiveSubset
-from uvs.sim.clock import SimClock
 from uvs.sim.geometric import PointSensor, SimWorld
 from uvs.sim.mujoco.camera import (
     REALSENSE_DEPTH,
@@ -28,7 +28,6 @@ from uvs.sim.mujoco.camera import (
     RGBDCamera,
     check_intrinsics,
 )
-from uvs.sim.mujoco.clock import RealtimeClock
 from uvs.sim.mujoco.controller import WamController
 from uvs.sim.mujoco.model import TIMESTEP, JointDynamics, build_model
 from uvs.sim.scenes import REALSENSE_640, ServoScene

@@ -10,31 +10,13 @@ from __future__ import annotations
 import logging
 from collections.abc import Sequence
 
-import cv2
 import numpy as np
 
-from uvs.control.features import FeatureLayout
+from uvs.features.depth import region_depth
+from uvs.features.layout import FeatureLayout
 from uvs.protocols import Camera, FeatureLost, Frame, Tracker, TrackState
 
 log = logging.getLogger(__name__)
-
-
-def region_depth(depth: np.ndarray, corners: np.ndarray, radius: int = 3) -> float:
-    """Median valid depth (m) over the tracked region: inside the quadrilateral ``corners``
-    (4, 2), or a (2 radius + 1)^2 window around a point (1, 2); NaN if no pixel is valid."""
-    h, w = depth.shape
-    if len(corners) == 1:
-        u, v = np.round(corners[0]).astype(int)
-        corners = np.array([[u - radius, v - radius], [u + radius, v + radius]])
-    low = np.clip(np.floor(corners.min(axis=0)).astype(int), 0, [w - 1, h - 1])
-    high = np.clip(np.ceil(corners.max(axis=0)).astype(int) + 1, 1, [w, h])
-    window = depth[low[1] : high[1], low[0] : high[0]]
-    if len(corners) == 4:
-        mask = np.zeros(window.shape, np.uint8)
-        cv2.fillConvexPoly(mask, np.round(corners - low).astype(np.int32), 1)
-        window = window[mask.astype(bool)]
-    valid = window[np.isfinite(window)]
-    return float(np.median(valid)) if valid.size else float("nan")
 
 
 class TrackedFeatures:

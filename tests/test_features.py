@@ -11,8 +11,9 @@ import pytest
 
 from uvs.control.jacobian import explore_jacobian
 from uvs.control.servo import Servo, ServoConfig
-from uvs.control.vision import TrackedFeatures, region_depth
 from uvs.experiments.vision import VisionSpec, auto_selection, build_vision_run, vision_world
+from uvs.features.depth import region_depth
+from uvs.features.tracked import TrackedFeatures
 from uvs.protocols import FeatureLost, Frame
 from uvs.sim.mujoco._gl import render_problem
 from uvs.sim.mujoco.picking import point_sensor

@@ -1,0 +1,1 @@
+"""Visual features: the layout of the feature vector, tracked features, region depth."""
