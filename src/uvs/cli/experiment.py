@@ -1,4 +1,8 @@
-"""``uvs experiment NAME``: run a servo experiment and print its table (or JSON rows)."""
+"""``uvs experiment NAME``: run a servo experiment and print its table (or JSON rows).
+
+The names are listed here so registering the parser imports no experiment code (tested to equal
+``uvs.experiments``' own).
+"""
 
 from __future__ import annotations
 
@@ -6,13 +10,14 @@ import argparse
 import json
 
 from uvs.errors import ParameterError
-from uvs.experiments.episode import WORLDS
-from uvs.experiments.tables import EXPERIMENTS, format_table, run_experiment
+
+EXPERIMENTS = ("alpha", "cameras", "model", "solvers")
+WORLDS = ("geometric", "mujoco")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     parser = sub.add_parser("experiment", help="run a servo experiment and print its table")
-    parser.add_argument("name", choices=sorted(EXPERIMENTS))
+    parser.add_argument("name", choices=EXPERIMENTS)
     parser.add_argument("--episodes", type=int, default=200)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--mode", choices=("position", "velocity"), default=None)
@@ -22,6 +27,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from uvs.experiments.tables import format_table, run_experiment
+
     if args.episodes < 1:
         raise ParameterError("episodes", args.episodes, "an integer >= 1")
     rows = run_experiment(
