@@ -1,4 +1,5 @@
-"""The Barrett WAM, 7-DOF and 4-DOF (numbers from shared/reference/wam.md).
+"""The Barrett WAM, 7-DOF and 4-DOF (numbers from shared/reference/wam.md; the 4-DOF joint
+position gains from libbarrett's wam4.conf, which damps joints 3 and 4 more than wam7w.conf).
 
 Velocity limits are *assumed* (Barrett's URDF values); inertia tensors are diagonal (the published
 products of inertia are small).
@@ -41,6 +42,12 @@ _POSITION_GAINS = PIDGains(
     kd=(10, 20, 5, 2, 0.5, 0.5, 0.05),
     torque_limits=(25, 20, 15, 15, 5, 5, 5),
 )
+_POSITION_GAINS_4DOF = PIDGains(
+    kp=(900, 2500, 600, 500),
+    ki=(2.5, 5, 2.5, 0.5),
+    kd=(10, 20, 10, 2.5),
+    torque_limits=(25, 20, 15, 15),
+)
 _VELOCITY_GAINS = PIDGains(kp=(42, 42, 18, 18, 3, 3, 3), ki=(0,) * 7, kd=(0, 0, 0, 0, 0, 0, 0.1))
 
 
@@ -74,6 +81,6 @@ def wam4() -> RobotDescription:
         velocity_limits=(0.5,) * 4,
         tool_offset=0.35,
         inertia=_INERTIA[:3] + (_OUTER_LINK_4DOF,),
-        position_gains=_first(_POSITION_GAINS, 4),
+        position_gains=_POSITION_GAINS_4DOF,
         velocity_gains=_first(_VELOCITY_GAINS, 4),
     )

@@ -3,7 +3,8 @@
 The 2- and 3-DOF scenes are the seed's experiments (joints 2, 4 and joints 1, 2, 4; the 3-DOF
 start has the first link about vertical and ~80 degrees between first and second link); 4 and 7
 DOF add joints for the benchmark. Targets are drawn in joint space inside ``target_ranges`` and
-projected, so every target is reachable.
+projected, so every target is reachable. Every scene runs on the 7-DOF WAM (``robot_name``) or,
+when its active joints are among joints 1-4, on the 4-DOF one (``robot_name="wam4"``).
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uvs.errors import choice
+from uvs.errors import ParameterError, choice
 from uvs.geometry import Intrinsics, PinholeCamera, StereoRig
 from uvs.robots import ActiveSubset, RobotDescription, robot
 
@@ -36,6 +37,21 @@ class ServoScene:
     baseline: float = 0.9
 
     robot_name: str = "wam7"
+
+    def __post_init__(self) -> None:
+        """Fit ``start`` to the robot: a 7-DOF start with a straight wrist (its joints 5-7 at
+        zero) is the same pose on the 4-DOF WAM, whose tool frame has the 7-DOF flange's axes."""
+        dof = self.robot().dof
+        if max(self.active) >= dof:
+            joints = ", ".join(str(i + 1) for i in self.active)
+            raise ParameterError(
+                "active", f"joints {joints}", f"joints 1..{dof} of the {dof}-DOF {self.robot_name}"
+            )
+        if len(self.start) < dof or any(self.start[dof:]):
+            raise ParameterError(
+                "start", self.start, f"{dof} joint angles of {self.robot_name} (more only if zero)"
+            )
+        object.__setattr__(self, "start", tuple(float(v) for v in self.start[:dof]))
 
     def robot(self) -> RobotDescription:
         return robot(self.robot_name)

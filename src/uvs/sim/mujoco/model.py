@@ -195,11 +195,21 @@ def _add_robot(
             body, "site", name=f"frame{i + 1}", pos=_fmt(pos), quat=_quat(R_prev), size="0.01"
         )
         _add_link_shapes(body, i, link.a, link.d)
+    tool_pos = pos + R_prev[:, 2] * robot.tool_offset
+    if robot.tool_offset:  # the 4-DOF WAM's outer link, out to its tool plate
+        ET.SubElement(
+            body,
+            "geom",
+            type="capsule",
+            fromto=_fmt([*pos, *tool_pos]),
+            size=_fmt([0.8 * _radius(robot.dof)]),
+            material="link",
+        )
     tool = ET.SubElement(
         body,
         "body",
         name="tool",
-        pos=_fmt(pos + R_prev[:, 2] * robot.tool_offset),
+        pos=_fmt(tool_pos),
         quat=_quat(R_prev),
     )
     ET.SubElement(tool, "site", name="tool", size="0.01")
