@@ -14,9 +14,10 @@ from __future__ import annotations
 import numpy as np
 
 from uvs.errors import choice
+from uvs.tracking.parts import AppearanceModel
 
 
-class SSD:
+class SSD(AppearanceModel):
     """Sum of squared differences."""
 
     name = "ssd"
@@ -34,7 +35,7 @@ class SSD:
         return 1.0 - np.sqrt(np.mean((z - zt) ** 2, axis=-1))
 
 
-class ZNCC:
+class ZNCC(AppearanceModel):
     """Zero-mean normalised cross-correlation."""
 
     name = "ncc"
@@ -53,9 +54,9 @@ class ZNCC:
         return np.mean(z * zt, axis=-1)
 
 
-AMS = {"ssd": SSD, "ncc": ZNCC, "zncc": ZNCC}
+AMS: dict[str, type[AppearanceModel]] = {"ssd": SSD, "ncc": ZNCC, "zncc": ZNCC}
 
 
-def make_am(name: str) -> SSD | ZNCC:
+def make_am(name: str) -> AppearanceModel:
     """The AM called ``name`` (ssd, ncc = zncc)."""
     return AMS[choice("am", name, AMS)]()

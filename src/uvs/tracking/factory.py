@@ -13,14 +13,9 @@ from uvs.tracking.composite import FITS, Cascade, Parallel, PatchGrid, Pyramid
 from uvs.tracking.model import Model
 from uvs.tracking.opencv import BoxTracker, ECCTracker, LKTracker
 from uvs.tracking.particle import ParticleFilter
+from uvs.tracking.parts import SearchMethod
 from uvs.tracking.registration import RegistrationTracker
-from uvs.tracking.search import (
-    ESM,
-    ForwardAdditive,
-    ForwardCompositional,
-    InverseCompositional,
-    SearchMethod,
-)
+from uvs.tracking.search import ESM, ForwardAdditive, ForwardCompositional, InverseCompositional
 from uvs.tracking.ssm import TRANSLATION, make_ssm
 
 SEARCH_METHODS = ("fa", "fc", "ic", "esm", "pf", "pffc", "lmes", "cascade", "parallel")

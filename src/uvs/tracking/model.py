@@ -6,10 +6,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from uvs.tracking.am import SSD, ZNCC
 from uvs.tracking.images import Image
+from uvs.tracking.parts import AppearanceModel, StateSpaceModel
 from uvs.tracking.regions import CANONICAL
-from uvs.tracking.ssm import StateSpaceModel, homogeneous, project_homogeneous
+from uvs.tracking.ssm import homogeneous, project_homogeneous
 
 
 @dataclass(frozen=True)
@@ -19,7 +19,7 @@ class Model:
     region's border, where clicked corners of an object put background)."""
 
     ssm: StateSpaceModel
-    am: SSD | ZNCC
+    am: AppearanceModel
     resolution: int = 50
     inset: float = 0.0
     grid: np.ndarray = field(init=False, repr=False)  # (N, 2)

@@ -10,6 +10,7 @@ import numpy as np
 
 from uvs.tracking.images import Image
 from uvs.tracking.model import Model, corner_motion
+from uvs.tracking.parts import SearchMethod
 from uvs.tracking.ssm import project, projection_jacobian
 
 
@@ -23,22 +24,6 @@ def normal_matrix(J: np.ndarray) -> np.ndarray:
     A = J @ J.T
     A[np.diag_indices_from(A)] += 1e-9 * np.trace(A) + 1e-12
     return A
-
-
-class SearchMethod:
-    """Refines a warp state; subclasses implement ``setup`` and ``search``."""
-
-    def setup(self, image: Image, H: np.ndarray) -> None:
-        """Take the template at state H on ``image``."""
-        raise NotImplementedError
-
-    def search(self, image: Image, H: np.ndarray) -> tuple[np.ndarray, int]:
-        """Refined state and the iterations used, starting from H."""
-        raise NotImplementedError
-
-    def similarity(self, image: Image, H: np.ndarray) -> float:
-        """AM similarity of the patch at H to the template (1 = identical)."""
-        raise NotImplementedError
 
 
 class TemplateSearch(SearchMethod):

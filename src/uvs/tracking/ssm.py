@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from uvs.errors import choice
+from uvs.tracking.parts import StateSpaceModel
 from uvs.tracking.regions import CANONICAL
 
 
@@ -79,29 +80,6 @@ def _standard_jacobian(points: np.ndarray) -> np.ndarray:
     du = np.stack([x, y, one, zero, zero, zero, -x * x, -x * y], axis=1)
     dv = np.stack([zero, zero, zero, x, y, one, -x * y, -y * y], axis=1)
     return np.stack([du, dv], axis=1)
-
-
-class StateSpaceModel:
-    """Warps ``M(p)`` of the unit square with ``n`` parameters; ``M(0) = I``."""
-
-    name: str
-    n: int
-
-    def matrix(self, p: np.ndarray) -> np.ndarray:
-        """M(p) for parameters (..., n): (..., 3, 3)."""
-        raise NotImplementedError
-
-    def params(self, M: np.ndarray) -> np.ndarray:
-        """The parameters of a warp ``M`` of this family (least squares if it is not in it)."""
-        raise NotImplementedError
-
-    def jacobian(self, points: np.ndarray, p: np.ndarray | None = None) -> np.ndarray:
-        """d project(M(p), x) / dp at points x (N, 2), p = 0 by default: (N, 2, n)."""
-        raise NotImplementedError
-
-    def corner_jacobian(self) -> np.ndarray:
-        """d (corners of M(p)) / dp at p = 0, flattened (8, n): maps parameters to corner motion."""
-        return self.jacobian(CANONICAL).reshape(8, self.n)
 
 
 class LinearSSM(StateSpaceModel):
