@@ -5,11 +5,14 @@ a state-space model (:mod:`.ssm`: translation, similarity, affine, homography), 
 model (:mod:`.am`: SSD, ZNCC) and a search method (:mod:`.search`: FALK, FCLK, ICLK, ESM;
 :mod:`.particle`: particle filter; :mod:`.composite`: pyramid, cascade, parallel, LMES patch grid).
 OpenCV's trackers (:mod:`.opencv`: pyramidal LK, CSRT, KCF, MOSSE, MIL, ECC) share the protocol.
-Build any of them by name with :func:`make_tracker`; the default is the seed's LMES + NCC +
+The parts' protocols are in :mod:`.parts`. Build any tracker by name with :func:`make_tracker`;
+the default (:data:`DEFAULT_TRACKER`, :data:`DEFAULT_AM`, :data:`DEFAULT_SSM`) is ESM + NCC +
 homography.
 """
 
 from uvs.tracking.factory import (
+    DEFAULT_AM,
+    DEFAULT_SSM,
     DEFAULT_TRACKER,
     OPENCV_TRACKERS,
     SEARCH_METHODS,
@@ -17,14 +20,20 @@ from uvs.tracking.factory import (
     RegistrationParams,
     make_tracker,
 )
+from uvs.tracking.parts import AppearanceModel, SearchMethod, StateSpaceModel
 from uvs.tracking.registration import RegistrationTracker
 
 __all__ = [
+    "DEFAULT_AM",
+    "DEFAULT_SSM",
     "DEFAULT_TRACKER",
     "OPENCV_TRACKERS",
     "SEARCH_METHODS",
     "TRACKERS",
+    "AppearanceModel",
     "RegistrationParams",
     "RegistrationTracker",
+    "SearchMethod",
+    "StateSpaceModel",
     "make_tracker",
 ]

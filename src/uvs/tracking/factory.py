@@ -1,4 +1,4 @@
-"""Trackers by name: ``make_tracker("lmes", am="ncc", ssm="homography", resolution=50, ...)``."""
+"""Trackers by name: ``make_tracker("esm", am="ncc", ssm="homography", resolution=50, ...)``."""
 
 from __future__ import annotations
 
@@ -22,7 +22,8 @@ SEARCH_METHODS = ("fa", "fc", "ic", "esm", "pf", "pffc", "lmes", "cascade", "par
 ALIASES = {"falk": "fa", "fclk": "fc", "iclk": "ic"}
 OPENCV_TRACKERS = ("lk", "csrt", "kcf", "mosse", "mil", "ecc")
 TRACKERS = SEARCH_METHODS + tuple(ALIASES) + OPENCV_TRACKERS
-DEFAULT_TRACKER = {"name": "lmes", "am": "ncc", "ssm": "homography"}  # the seed's choice
+# The default tracker, everywhere a tracker name is optional: ESM on ZNCC and a homography.
+DEFAULT_TRACKER, DEFAULT_AM, DEFAULT_SSM = "esm", "ncc", "homography"
 
 
 def _integer(name: str, value: int, low: int, high: int) -> int:
@@ -121,7 +122,11 @@ def _search(
 
 
 def make_tracker(
-    name: str = "lmes", *, am: str = "ncc", ssm: str = "homography", **options: object
+    name: str = DEFAULT_TRACKER,
+    *,
+    am: str = DEFAULT_AM,
+    ssm: str = DEFAULT_SSM,
+    **options: object,
 ) -> Tracker:
     """A tracker by name: a search method (fa, fc, ic, esm, pf, pffc, lmes, cascade, parallel)
     on ``am`` x ``ssm`` with :class:`RegistrationParams` ``options``, or an OpenCV tracker
