@@ -11,7 +11,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-import mujoco
 import numpy as np
 
 from uvs.dynamics.models import TorqueModel
@@ -19,6 +18,7 @@ from uvs.dynamics.plant import DriveTrain, SimulatedWam
 from uvs.dynamics.samples import Samples
 from uvs.errors import positive
 from uvs.experiments.episode import EpisodeSpec, StepLog, run_episode
+from uvs.sim.mujoco import mujoco
 
 
 class ComputedTorque:

@@ -21,11 +21,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-import mujoco
 import numpy as np
 
 from uvs.errors import ParameterError, finite_vector
 from uvs.robots import RobotDescription
+from uvs.sim.mujoco import mujoco
 from uvs.sim.mujoco.controller import WamController
 from uvs.sim.mujoco.model import JointDynamics, build_model
 

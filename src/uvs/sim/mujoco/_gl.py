@@ -1,17 +1,22 @@
-"""Pick an offscreen OpenGL backend for MuJoCo before ``mujoco`` is imported.
+"""Pick an offscreen OpenGL backend for MuJoCo, whatever imported ``mujoco`` first.
 
-MuJoCo reads ``MUJOCO_GL`` once, at import. When it is unset we choose EGL if a vendor library
-is installed (Mesa's ``libegl-mesa0`` on Debian), else OSMesa (``libosmesa6``); a value set by
-the user is kept.
+MuJoCo reads ``MUJOCO_GL`` once, at import, and binds ``mujoco.GLContext`` to that backend.
+When it is unset we choose EGL if a vendor library is installed (Mesa's ``libegl-mesa0`` on
+Debian), else OSMesa (``libosmesa6``); a value set by the user is kept. A script or test that ran
+``import mujoco`` before uvs got GLFW, which needs a display: :func:`bind_context` then binds
+``mujoco.GLContext`` to the chosen backend, so uvs renders the same whatever the import order.
 """
 
 from __future__ import annotations
 
 import ctypes.util
 import glob
+import importlib
 import os
+from types import ModuleType
 
 _EGL_VENDORS = ("/usr/share/glvnd/egl_vendor.d/*.json", "/etc/glvnd/egl_vendor.d/*.json")
+_OFFSCREEN = {"egl": "mujoco.egl", "osmesa": "mujoco.osmesa"}  # MUJOCO_GL -> context module
 
 
 def select_backend() -> str | None:
@@ -24,9 +29,21 @@ def select_backend() -> str | None:
     return os.environ.get("MUJOCO_GL")
 
 
+def bind_context(mujoco: ModuleType) -> None:
+    """Make ``mujoco.GLContext`` the context of the offscreen backend in ``MUJOCO_GL``."""
+    name = _OFFSCREEN.get(os.environ.get("MUJOCO_GL", "").lower().strip())
+    current = getattr(mujoco, "GLContext", None)
+    if name is None or getattr(current, "__module__", None) == name:
+        return
+    try:
+        mujoco.GLContext = importlib.import_module(name).GLContext
+    except ImportError:  # e.g. PyOpenGL already set to another platform: render_problem() says
+        return
+
+
 def render_problem() -> str | None:
     """Why offscreen rendering does not work here, or None when it does (creates a context)."""
-    import mujoco
+    from uvs.sim.mujoco import mujoco
 
     try:
         context = mujoco.GLContext(8, 8)

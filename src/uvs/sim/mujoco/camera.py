@@ -11,12 +11,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import mujoco
 import numpy as np
 
 from uvs.errors import ParameterError, positive
 from uvs.geometry import Intrinsics, PinholeCamera
 from uvs.protocols import Clock, Frame
+from uvs.sim.mujoco import mujoco
 
 
 def check_intrinsics(intrinsics: Intrinsics) -> Intrinsics:

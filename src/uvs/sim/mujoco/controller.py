@@ -20,12 +20,12 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Literal
 
-import mujoco
 import numpy as np
 
 from uvs.errors import ParameterError, finite_vector, positive
 from uvs.robots import RobotDescription
 from uvs.sim.geometric import _Trapezoid
+from uvs.sim.mujoco import mujoco
 
 # libbarrett's joint-velocity controller output filter and velocity feedback filter (rad/s).
 VELOCITY_CUTOFF = (180.0, 180.0, 56.0, 56.0, 10.0, 30.0, 3.0)

@@ -8,12 +8,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import mujoco
 import numpy as np
 
 from uvs.geometry import PinholeCamera
 from uvs.robots import ActiveSubset
 from uvs.sim.geometric import PointSensor
+from uvs.sim.mujoco import mujoco
 from uvs.sim.mujoco.world import MujocoWorld
 
 

@@ -11,7 +11,6 @@ from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
@@ -21,6 +20,7 @@ from uvs.geometry import Intrinsics, PinholeCamera
 from uvs.protocols import JointLimits
 from uvs.robots import ActiveSubset
 from uvs.sim.geometric import PointSensor, SimWorld
+from uvs.sim.mujoco import mujoco
 from uvs.sim.mujoco.camera import (
     REALSENSE_DEPTH,
     DepthModel,
