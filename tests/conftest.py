@@ -1,16 +1,72 @@
-"""Shared fixtures."""
+"""Shared fixtures, and the one way a test says that a dependency is missing.
+
+A dependency skip's reason starts with ``missing dependency:`` (:func:`missing_dependency`,
+:func:`needs`, :func:`require`). With ``CI=true`` in the environment such a skip fails the run:
+CI installs everything the README's install brings, so a missing package there is a bug.
+"""
 
 from __future__ import annotations
 
+import importlib
 import os
 import select
 import shutil
 import subprocess
 from collections.abc import Iterator
+from types import ModuleType
+from typing import NoReturn
 
 import pytest
 
 XVFB_START_TIMEOUT = 30.0  # s, generous: the server only has to open its socket
+MISSING = "missing dependency: "
+IN_CI = os.environ.get("CI", "").lower() == "true"
+
+
+def missing_dependency(what: str) -> NoReturn:
+    """Skip the test (or, at module level, the module): ``what`` is not installed."""
+    pytest.skip(MISSING + what, allow_module_level=True)
+
+
+def needs(problem: str | None) -> pytest.MarkDecorator:
+    """A mark that skips as a missing dependency when ``problem`` (why not) is not None."""
+    return pytest.mark.skipif(problem is not None, reason=MISSING + str(problem))
+
+
+def require(module: str) -> ModuleType:
+    """Import ``module`` (a pip package of uvs' extras) or skip as a missing dependency.
+
+    ``mujoco`` is imported after ``uvs.sim.mujoco``, which picks the offscreen OpenGL backend:
+    MuJoCo reads ``MUJOCO_GL`` once, at import.
+    """
+    if module == "mujoco":
+        importlib.import_module("uvs.sim.mujoco")
+    try:
+        return importlib.import_module(module)
+    except ImportError as exc:
+        missing_dependency(f"{module} ({exc}); `./dev.sh test` installs it")
+
+
+def _fail_in_ci(report: pytest.TestReport | pytest.CollectReport) -> None:
+    if IN_CI and report.skipped and isinstance(report.longrepr, tuple):
+        reason = report.longrepr[2].removeprefix("Skipped: ")
+        if reason.startswith(MISSING):
+            report.outcome = "failed"
+            report.longrepr = f"CI=true: {reason}"
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo) -> pytest.TestReport:
+    report = yield
+    _fail_in_ci(report)
+    return report
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_make_collect_report(collector: pytest.Collector) -> pytest.CollectReport:
+    report = yield
+    _fail_in_ci(report)
+    return report
 
 
 @pytest.fixture(scope="session")
@@ -21,7 +77,7 @@ def xvfb_display() -> Iterator[str]:
     end (SIGTERM, so it removes its socket). Nothing sets ``DISPLAY`` globally; tests pass it on.
     """
     if shutil.which("Xvfb") is None:
-        pytest.skip("Xvfb is not installed (Debian package xvfb)")
+        missing_dependency("Xvfb (Debian package xvfb)")
     read_end, write_end = os.pipe()
     server = subprocess.Popen(
         # -noreset: no server reset when the last client leaves (a short-lived xdotool), which
@@ -37,7 +93,7 @@ def xvfb_display() -> Iterator[str]:
         ready, _, _ = select.select([read_end], [], [], XVFB_START_TIMEOUT)
         number = os.read(read_end, 32).decode().strip() if ready else ""
         if not number:
-            pytest.skip(f"Xvfb did not start within {XVFB_START_TIMEOUT:g} s")
+            pytest.fail(f"Xvfb is installed but did not start within {XVFB_START_TIMEOUT:g} s")
         yield f":{number}"
     finally:
         os.close(read_end)

@@ -5,8 +5,9 @@ from __future__ import annotations
 import argparse
 
 import pytest
+from conftest import require
 
-pytest.importorskip("mujoco")
+require("mujoco")
 
 from uvs.cli import dynamics  # noqa: E402
 from uvs.errors import ParameterError  # noqa: E402

@@ -6,8 +6,9 @@ import json
 
 import numpy as np
 import pytest
+from conftest import require
 
-pytest.importorskip("mujoco")
+require("mujoco")
 
 from uvs.dynamics.dataset import Dataset, load_dataset, save_dataset  # noqa: E402
 from uvs.dynamics.excitation import fourier_trajectory, gaussian_setpoints  # noqa: E402

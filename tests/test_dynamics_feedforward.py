@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
+from conftest import require
 
-pytest.importorskip("mujoco")
+require("mujoco")
 
 from uvs.dynamics.excitation import gaussian_setpoints  # noqa: E402
 from uvs.dynamics.feedforward import tracking_error  # noqa: E402

@@ -6,9 +6,10 @@ import pickle
 
 import numpy as np
 import pytest
+from conftest import require
 
-mujoco = pytest.importorskip("mujoco")
-torch = pytest.importorskip("torch")
+mujoco = require("mujoco")
+torch = require("torch")
 
 from uvs.dynamics.evaluation import Metrics, segment_split, shuffled_split, table_41  # noqa: E402
 from uvs.dynamics.models import load_model, make_model, save_model  # noqa: E402

@@ -8,6 +8,7 @@ import dataclasses
 import cv2
 import numpy as np
 import pytest
+from conftest import needs
 
 from uvs.control.jacobian import explore_jacobian
 from uvs.control.servo import Servo, ServoConfig
@@ -19,7 +20,7 @@ from uvs.sim.mujoco._gl import render_problem
 from uvs.sim.mujoco.picking import point_sensor
 from uvs.tracking import make_tracker
 
-needs_render = pytest.mark.skipif(bool(render_problem()), reason=str(render_problem()))
+needs_render = needs(render_problem())
 
 
 def test_region_depth_is_the_median_inside_the_region():

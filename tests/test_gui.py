@@ -12,6 +12,7 @@ from concurrent.futures import Future, ThreadPoolExecutor
 import cv2
 import numpy as np
 import pytest
+from conftest import missing_dependency, needs
 
 from uvs.control.jacobian import explore_jacobian
 from uvs.control.records import StepRecord
@@ -153,11 +154,12 @@ def test_good_corners_are_accepted():
 # -- the window under Xvfb -------------------------------------------------------------------
 
 
-needs_x = pytest.mark.skipif(
-    shutil.which("xdotool") is None or shutil.which("import") is None,
-    reason="xdotool and imagemagick (import) are needed to drive and photograph the window",
+needs_x = needs(
+    None
+    if shutil.which("xdotool") and shutil.which("import")
+    else "xdotool and ImageMagick's import (Debian xdotool, imagemagick) drive and photograph it"
 )
-needs_render = pytest.mark.skipif(bool(render_problem()), reason=str(render_problem()))
+needs_render = needs(render_problem())
 
 
 class Xdo:
@@ -240,7 +242,7 @@ def x_env(xvfb_display, monkeypatch) -> str:
 @pytest.fixture(scope="module")
 def world() -> Iterator[MujocoWorld]:
     if render_problem():
-        pytest.skip(render_problem())
+        missing_dependency(str(render_problem()))
     w = MujocoWorld.build(scene("3dof"), cameras=1, depth=True, hand="box")
     yield w
     w.close()

@@ -6,6 +6,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from conftest import needs
 
 from uvs.errors import ParameterError
 from uvs.geometry import Intrinsics
@@ -15,7 +16,7 @@ from uvs.sim.mujoco.camera import DepthModel
 from uvs.sim.mujoco.world import MujocoWorld
 from uvs.sim.scenes import scene
 
-pytestmark = pytest.mark.skipif(bool(render_problem()), reason=str(render_problem()))
+pytestmark = needs(render_problem())
 
 ODD = Intrinsics(fx=600.0, fy=620.0, cx=330.2, cy=229.9, width=640, height=480)
 TARGET_RADIUS = 0.02  # the red target marker (model.py)

@@ -6,12 +6,13 @@ import argparse
 
 import cv2
 import pytest
+from conftest import needs
 
 from uvs.cli import sim
 from uvs.errors import ParameterError
 from uvs.sim.mujoco._gl import render_problem
 
-pytestmark = pytest.mark.skipif(bool(render_problem()), reason=str(render_problem()))
+pytestmark = needs(render_problem())
 
 
 def _run(*argv: str) -> int:

@@ -1,18 +1,21 @@
-"""The libbarrett-like controller on the MuJoCo WAM: gravity compensation, moveTo, velocity."""
+"""The libbarrett-like controller on the MuJoCo WAMs (7- and 4-DOF): gravity compensation,
+moveTo, velocity. Joint vectors are written for 7 joints; the 4-DOF WAM takes the first four."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import require
 
 from uvs.errors import ParameterError
-from uvs.robots import wam7
+from uvs.robots import RobotDescription, wam4, wam7
 from uvs.sim.mujoco.controller import WamController
 from uvs.sim.mujoco.model import JointDynamics, build_model
 
-mujoco = pytest.importorskip("mujoco")  # imported by uvs.sim.mujoco after it chose MUJOCO_GL
+mujoco = require("mujoco")
 
 ROBOT = wam7()
+BOTH = pytest.mark.parametrize("robot", [wam7(), wam4()], ids=["wam7", "wam4"])
 START = np.array([0.0, 0.0, 0.0, np.deg2rad(80.0), 0.0, 0.0, 0.0])
 OTHERS = (
     START,
@@ -24,12 +27,17 @@ OTHERS = (
 class Rig:
     """Model, data and controller stepped together; records every tick."""
 
-    def __init__(self, q0: np.ndarray, dynamics: JointDynamics | None = None):
-        self.model = build_model(ROBOT, dynamics=dynamics, props=False)
+    def __init__(
+        self,
+        q0: np.ndarray,
+        dynamics: JointDynamics | None = None,
+        robot: RobotDescription = ROBOT,
+    ):
+        self.model = build_model(robot, dynamics=dynamics, props=False)
         self.data = mujoco.MjData(self.model)
-        self.data.qpos[:] = q0
+        self.data.qpos[:] = q0[: robot.dof]
         mujoco.mj_forward(self.model, self.data)
-        self.ctl = WamController(self.model, self.data, ROBOT)
+        self.ctl = WamController(self.model, self.data, robot)
         self.t, self.q, self.qd, self.tau, self.control = [], [], [], [], []
 
     def run(self, seconds: float) -> None:
@@ -47,21 +55,23 @@ class Rig:
         return self.data.site("tool").xpos.copy()
 
 
+@BOTH
 @pytest.mark.parametrize("frictionless", [False, True], ids=["friction", "frictionless"])
 @pytest.mark.parametrize("q0", [np.array(ROBOT.home), *OTHERS], ids=["home", "a", "b", "c"])
-def test_gravity_compensation_alone_holds_the_arm(q0, frictionless):
+def test_gravity_compensation_alone_holds_the_arm(q0, frictionless, robot):
     dynamics = JointDynamics(frictionloss=(0.0,) * 7) if frictionless else None
-    rig = Rig(q0, dynamics)
+    rig = Rig(q0, dynamics, robot)
     rig.ctl.idle()
     start = rig.tool()
     rig.run(5.0)
     assert np.linalg.norm(rig.tool() - start) < 1e-3
 
 
-def test_without_gravity_compensation_the_arm_falls():
-    rig = Rig(OTHERS[1], JointDynamics(frictionloss=(0.0,) * 7))
+@BOTH
+def test_without_gravity_compensation_the_arm_falls(robot):
+    rig = Rig(OTHERS[1], JointDynamics(frictionloss=(0.0,) * 7), robot)
     rig.ctl.idle()
-    rig.ctl.gravity = lambda q: np.zeros(7)
+    rig.ctl.gravity = lambda q: np.zeros(robot.dof)
     start = rig.tool()
     rig.run(1.0)
     assert np.linalg.norm(rig.tool() - start) > 0.05
@@ -72,9 +82,11 @@ def test_without_gravity_compensation_the_arm_falls():
     [np.array([0.6, 0.5, 0, -0.4, 0, 0, 0]), np.array([0.3, -0.3, 0.3, 0.3, 0.3, 0.3, 0.3])],
     ids=["shoulder-elbow", "all"],
 )
-def test_move_to_follows_a_trapezoid_and_settles(delta):
-    rig = Rig(START)
-    goal = START + delta
+@BOTH
+def test_move_to_follows_a_trapezoid_and_settles(delta, robot):
+    rig = Rig(START, robot=robot)
+    delta = delta[: robot.dof]
+    goal = START[: robot.dof] + delta
     rig.ctl.move_to(goal)
     length = float(np.linalg.norm(delta))
     v, a = 0.5, 0.5
@@ -100,8 +112,11 @@ def test_move_to_continues_from_the_current_set_point():
     np.testing.assert_allclose(rig.ctl._trajectory.start, rig.ctl.setpoint)
 
 
-def _velocity_rig(v: np.ndarray, seconds: float, every: float = 0.1) -> Rig:
-    rig = Rig(START)
+def _velocity_rig(
+    v: np.ndarray, seconds: float, every: float = 0.1, robot: RobotDescription = ROBOT
+) -> Rig:
+    rig = Rig(START, robot=robot)
+    v = v[: robot.dof]
     mask = v != 0
     for _ in range(round(seconds / every)):
         rig.ctl.track_velocity(v, mask)
@@ -109,13 +124,15 @@ def _velocity_rig(v: np.ndarray, seconds: float, every: float = 0.1) -> Rig:
     return rig
 
 
-def test_velocity_commands_are_tracked():
+@BOTH
+def test_velocity_commands_are_tracked(robot):
     v = np.array([0.3, -0.2, 0.0, 0.25, 0.0, 0.0, 0.0])
-    rig = _velocity_rig(v, 1.0)
+    rig = _velocity_rig(v, 1.0, robot=robot)
     steady = np.mean(rig.qd[-100:], axis=0)
     for j in (0, 1, 3):
         assert abs(steady[j] - v[j]) < 0.05 * abs(v[j])
-    assert np.abs(np.array(rig.q[-1]) - START)[[2, 4, 5, 6]].max() < 1e-3  # the rest hold
+    held = [j for j in (2, 4, 5, 6) if j < robot.dof]  # the rest hold
+    assert np.abs(np.array(rig.q[-1]) - START[: robot.dof])[held].max() < 1e-3
 
 
 @pytest.mark.parametrize("joint", [4, 5, 6])
@@ -145,25 +162,29 @@ def test_velocity_timeout_holds_position():
     assert rig.t[-1] - last_command > 1.0
 
 
-def test_torque_limits_are_never_exceeded():
-    rig = Rig(START)
-    rig.ctl.hold(START + np.array([1.5, 1.5, 1.5, 1.5, 1.0, 1.0, 1.0]))  # a huge error
+@BOTH
+def test_torque_limits_are_never_exceeded(robot):
+    rig = Rig(START, robot=robot)
+    huge_error = np.array([1.5, 1.5, 1.5, 1.5, 1.0, 1.0, 1.0])
+    rig.ctl.hold((START + huge_error)[: robot.dof])
     rig.run(0.5)
-    limits = np.array(ROBOT.position_gains.torque_limits)
+    limits = np.array(robot.position_gains.torque_limits)
     control = np.abs(rig.control)
     assert np.all(control <= limits + 1e-9)
     assert np.any(np.isclose(control, limits))  # it did saturate
     assert np.all(np.abs(rig.tau) <= rig.ctl.peak_torque + 1e-9)
 
 
-def test_joint_limits_are_never_exceeded_under_velocity_commands():
-    rig = Rig(START)
-    v = np.array([1.5, 1.5, -1.5, 1.5, -1.5, 1.5, 1.5])
-    for _ in range(30):
-        rig.ctl.track_velocity(v, np.ones(7, bool))
+@BOTH
+def test_joint_limits_are_never_exceeded_under_velocity_commands(robot):
+    rig = Rig(START, robot=robot)
+    v = np.array([1.5, 1.5, -1.5, 1.5, -1.5, 1.5, 1.5])[: robot.dof]  # clipped to the limits
+    seconds = 4.5 / min(robot.velocity_limits)  # long enough to reach a limit at that speed
+    for _ in range(round(seconds / 0.1)):
+        rig.ctl.track_velocity(v, np.ones(robot.dof, bool))
         rig.run(0.1)
     q = np.array(rig.q)
-    assert np.all(q >= np.array(ROBOT.lower)) and np.all(q <= np.array(ROBOT.upper))
+    assert np.all(q >= np.array(robot.lower)) and np.all(q <= np.array(robot.upper))
     assert rig.ctl.limit_interventions > 0
 
 

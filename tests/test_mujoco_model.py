@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import require
 
 from uvs.errors import ParameterError
 from uvs.robots import wam4, wam7
 from uvs.sim.mujoco.model import JointDynamics, build_model
 
-mujoco = pytest.importorskip("mujoco")  # imported by uvs.sim.mujoco after it chose MUJOCO_GL
+mujoco = require("mujoco")
 
 
 def _rotation_angle(R: np.ndarray) -> float:

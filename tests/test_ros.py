@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import missing_dependency
 
 from uvs.ros.env import RosUnavailable, check_master, import_ros
 
@@ -22,9 +23,9 @@ try:
     import_ros("genpy")
     MASTER = subprocess.run(["which", "rosmaster"], capture_output=True).returncode == 0
 except RosUnavailable as exc:  # pragma: no cover - depends on the machine
-    pytest.skip(f"ROS 1 not installed: {exc}", allow_module_level=True)
+    missing_dependency(f"ROS 1: {exc}")
 if not MASTER:  # pragma: no cover
-    pytest.skip("rosmaster not installed (Debian python3-rosmaster)", allow_module_level=True)
+    missing_dependency("rosmaster (Debian python3-rosmaster)")
 
 pytestmark = pytest.mark.ros
 PHYSICS = ("kinematic", "mujoco")

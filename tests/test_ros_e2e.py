@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import missing_dependency
 
 from uvs.ros.env import RosUnavailable, import_ros
 
@@ -16,9 +17,9 @@ try:
     import_ros("rospy")
     import_ros("rosgraph")
 except RosUnavailable as exc:  # pragma: no cover - depends on the machine
-    pytest.skip(f"ROS 1 not installed: {exc}", allow_module_level=True)
+    missing_dependency(f"ROS 1: {exc}")
 if subprocess.run(["which", "rosmaster"], capture_output=True).returncode != 0:  # pragma: no cover
-    pytest.skip("rosmaster not installed (Debian python3-rosmaster)", allow_module_level=True)
+    missing_dependency("rosmaster (Debian python3-rosmaster)")
 
 pytestmark = pytest.mark.ros
 

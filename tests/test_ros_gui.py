@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import missing_dependency
 from test_gui import TIMEOUT, Xdo, wait_for
 from test_ros import stop_node
 
@@ -26,13 +27,13 @@ try:
     import_ros("rospy")
     import_ros("rosgraph")
 except RosUnavailable as exc:  # pragma: no cover - depends on the machine
-    pytest.skip(f"ROS 1 not installed: {exc}", allow_module_level=True)
+    missing_dependency(f"ROS 1: {exc}")
 if shutil.which("rosmaster") is None:  # pragma: no cover
-    pytest.skip("rosmaster not installed (Debian python3-rosmaster)", allow_module_level=True)
+    missing_dependency("rosmaster (Debian python3-rosmaster)")
 if shutil.which("xdotool") is None:  # pragma: no cover
-    pytest.skip("xdotool is needed to drive the window (Debian xdotool)", allow_module_level=True)
+    missing_dependency("xdotool, to drive the window (Debian xdotool)")
 if render_problem():  # pragma: no cover
-    pytest.skip(str(render_problem()), allow_module_level=True)
+    missing_dependency(str(render_problem()))
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 WINDOW = "uvs ros servo: camera /camera"
