@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # One entry point for users and CI: creates or reuses .venv, installs uvs, then runs
-#   ./dev.sh demo [ARGS]   the main job (uvs demo)
-#   ./dev.sh test [ARGS]   the whole test suite (pytest; add -m "not slow" to skip end-to-end tests)
-#   ./dev.sh uvs ARGS      any uvs command
+#   ./dev.sh demo [ARGS]   the main job (uvs demo); installs uvs[sim,gui]
+#   ./dev.sh test [ARGS]   the whole test suite (pytest; add -m "not slow" to skip end-to-end tests);
+#                          installs uvs[dev,sim,gui,dynamics]
+#   ./dev.sh uvs ARGS      any uvs command; `./dev.sh uvs dynamics ...` adds the dynamics extra (torch)
 set -euo pipefail
 cd "$(dirname "$0")"
 VENV=.venv
@@ -37,29 +38,55 @@ ensure_system_packages() {
     fi
 }
 
-ensure_venv() {
+# What each command installs (pip extras). A profile whose extras are a subset of another's is
+# satisfied by it: test, then demo, installs nothing more.
+declare -A EXTRAS=([demo]="sim,gui" [dynamics]="sim,gui,dynamics" [test]="dev,sim,gui,dynamics")
+
+includes() {  # includes A B: every extra of profile B is one of profile A's
+    local extra
+    for extra in ${EXTRAS[$2]//,/ }; do
+        [[ ",${EXTRAS[$1]}," == *",$extra,"* ]] || return 1
+    done
+}
+
+pip_install() { "$VENV/bin/python" -m pip install -q "$@"; }
+
+ensure_venv() {  # ensure_venv PROFILE
+    local profile=$1
     command -v dpkg-query >/dev/null && ensure_system_packages
     if [ ! -x "$VENV/bin/python" ]; then
         ensure_python
         python3 -m venv "$VENV"
     fi
-    # Reinstall only when the project's dependencies changed.
-    local stamp="$VENV/.installed-$(cat pyproject.toml scripts/debian-packages.txt | sha1sum | cut -c1-12)"
-    if [ ! -f "$stamp" ]; then
-        "$VENV/bin/python" -m pip install -q --upgrade pip
-        # OpenCV wheels share the cv2 folder: keep only the one pyproject.toml names
-        "$VENV/bin/python" -m pip uninstall -q -y opencv-python opencv-python-headless \
-            opencv-contrib-python-headless 2>/dev/null || true
-        "$VENV/bin/python" -m pip install -q -e ".[dev,sim,dynamics]"
-        rm -f "$VENV"/.installed-* && touch "$stamp"
+    # Reinstall only when the project's dependencies (or this script) changed.
+    local hash stamp other
+    hash=$(cat pyproject.toml scripts/debian-packages.txt dev.sh | sha1sum | cut -c1-12)
+    stamp="$VENV/.installed-$profile-$hash"
+    [ -f "$stamp" ] && return
+    for other in "$VENV"/.installed-*; do [[ $other == *-"$hash" ]] || rm -f "$other"; done
+    pip_install --upgrade pip
+    if [[ ${EXTRAS[$profile]} == *dynamics* ]] && ! "$VENV/bin/python" -c 'import torch' 2>/dev/null; then
+        # torch first, as the CPU build: the extra's range alone would pick a multi-GB CUDA build
+        pip_install torch==2.13.0
     fi
+    pip_install -e ".[${EXTRAS[$profile]}]"
+    # Both OpenCV wheels (base: headless; gui extra: Qt) fill the same cv2 folder: reinstall the
+    # GUI one last so its files are the ones in place.
+    local cv
+    cv=$("$VENV/bin/python" -c 'from importlib.metadata import version; print(version("opencv-contrib-python"))')
+    pip_install --force-reinstall --no-deps "opencv-contrib-python==$cv"
+    for other in "${!EXTRAS[@]}"; do
+        includes "$profile" "$other" && touch "$VENV/.installed-$other-$hash"
+    done
 }
 
 cmd="${1:-}"
 [ $# -gt 0 ] && shift
 case "$cmd" in
-    demo) ensure_venv; exec "$VENV/bin/uvs" demo "$@" ;;
-    test) ensure_venv; exec "$VENV/bin/python" -m pytest "$@" ;;
-    uvs)  ensure_venv; exec "$VENV/bin/uvs" "$@" ;;
+    demo) ensure_venv demo; exec "$VENV/bin/uvs" demo "$@" ;;
+    test) ensure_venv test; exec "$VENV/bin/python" -m pytest "$@" ;;
+    uvs)
+        if [ "${1:-}" = dynamics ]; then ensure_venv dynamics; else ensure_venv demo; fi
+        exec "$VENV/bin/uvs" "$@" ;;
     *) echo "usage: ./dev.sh demo [ARGS] | ./dev.sh test [PYTEST ARGS] | ./dev.sh uvs ARGS" >&2; exit 2 ;;
 esac
