@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
@@ -29,9 +30,10 @@ def test_the_world_implements_the_protocols():
     assert w.layout.size == 6
 
 
+@pytest.mark.parametrize("robot", ["wam7", "wam4"])
 @pytest.mark.parametrize("name", ["3dof", "3dof-near"])
-def test_the_hand_box_faces_the_camera_rig_at_the_start(name):
-    sc = scene(name)
+def test_the_hand_box_faces_the_camera_rig_at_the_start(name, robot):
+    sc = dataclasses.replace(scene(name), robot_name=robot)
     w = MujocoWorld.build(sc, hand="box")
     geom = w.arm.model.geom("object").id
     centre, R = w.arm.data.geom_xpos[geom], w.arm.data.geom_xmat[geom].reshape(3, 3)

@@ -69,6 +69,12 @@ def test_wam4_description_matches_reference():
     np.testing.assert_allclose(r.home, (0.0, -2.0, 0.0, 3.13))
     np.testing.assert_allclose(r.velocity_limits, [0.5] * 4)
     assert r.tool_offset == pytest.approx(0.35)
+    # libbarrett's wam4.conf: its own position gains, the 7-DOF velocity gains of joints 1-4
+    pg, vg = r.position_gains, r.velocity_gains
+    assert (pg.kp, pg.ki, pg.kd) == ((900, 2500, 600, 500), (2.5, 5, 2.5, 0.5), (10, 20, 10, 2.5))
+    assert pg.torque_limits == (25, 20, 15, 15)
+    assert (vg.kp, vg.ki, vg.kd) == ((42, 42, 18, 18), (0, 0, 0, 0), (0, 0, 0, 0))
+    assert r.inertia[3].mass == pytest.approx(1.0651)  # the 4-DOF outer link
 
 
 def test_wam7_fk_sanity_values():
