@@ -20,23 +20,30 @@ class WallClock:
             time.sleep(seconds)
 
 
+# The order of a simulation tick, whoever subscribes first: the world moves, then the sensors
+# see it, then the observers record it.
+PHYSICS, SENSING, OBSERVING = 0, 1, 2
+
+
 class SimClock:
-    """Simulation time. ``sleep`` steps every subscribed system once per period."""
+    """Simulation time. ``sleep`` steps every subscribed system once per period, stage by stage
+    (:data:`PHYSICS`, :data:`SENSING`, :data:`OBSERVING`), in subscription order within a stage."""
 
     def __init__(self, period: float = 0.002):
         self.period = positive("period", period)
         self._ticks = 0
-        self._systems: list[Callable[[float], None]] = []
+        self._systems: list[tuple[int, Callable[[float], None]]] = []
 
-    def subscribe(self, step: Callable[[float], None]) -> None:
-        """Call ``step(period)`` on every tick."""
-        self._systems.append(step)
+    def subscribe(self, step: Callable[[float], None], stage: int = PHYSICS) -> None:
+        """Call ``step(period)`` on every tick, in ``stage``."""
+        self._systems.append((stage, step))
+        self._systems.sort(key=lambda entry: entry[0])  # stable: subscription order kept
 
     def now(self) -> float:
         return self._ticks * self.period
 
     def tick(self) -> None:
-        for step in self._systems:
+        for _, step in self._systems:
             step(self.period)
         self._ticks += 1
 

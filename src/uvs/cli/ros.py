@@ -52,7 +52,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _register_servo(nodes: argparse._SubParsersAction) -> None:
-    from uvs.cli.demo import add_servo_arguments
+    from uvs.cli.options import add_field, add_servo_fields, add_set, joints_flag
 
     servo = nodes.add_parser(
         "servo",
@@ -61,28 +61,33 @@ def _register_servo(nodes: argparse._SubParsersAction) -> None:
         "topics, which then shows the run. Otherwise, without --real, they default to the pick "
         "the simulated system latches on /uvs_sim/task; with --real (a real wam_node and "
         "realsense2_camera, nothing privileged) give --region and --target.",
+        epilog="examples:\n  uvs ros servo                      (after uvs ros sim-wam)\n"
+        "  uvs ros servo --real --joints 1 2 4 --region 306 170 337 140 367 172 336 202 "
+        "--target 293 37 1.51\n  uvs ros servo --gui --tracker lmes",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    servo.add_argument("--real", action="store_true", help="a real robot: no simulated pick")
-    servo.add_argument(
+    add_field(servo, "--real", "ros.real", action="store_const", const=True)
+    add_field(
+        servo,
         "--gui",
-        action="store_true",
+        "gui",
+        action="store_const",
+        const=True,
         help="pick the region (p: a point, c: 4 corners) and the target in a window, then watch "
         "the run there (space pause, s stop, q quit)",
     )
-    servo.add_argument("--robot", choices=sorted(ROBOTS), default="wam7")
-    servo.add_argument("--joints", type=int, nargs="+", default=[0, 1, 3], help="0-based")
-    servo.add_argument("--namespace", default="/wam")
-    servo.add_argument("--camera-namespace", default="/camera")
-    servo.add_argument("--tracker", default="esm", help="a uvs tracker name (esm, lmes, ic, ...)")
-    servo.add_argument("--depth", action=argparse.BooleanOptionalAction, default=True)
-    servo.add_argument(
-        "--region", type=float, nargs="+", metavar="PX", help="u v, or 4 corners u1 v1 ... u4 v4"
-    )
-    servo.add_argument("--target", type=float, nargs="+", metavar="Y", help="goal u v [z]")
-    servo.add_argument("--delta", type=float, default=0.15, help="exploratory motion (rad)")
-    servo.add_argument("--stale-after", type=float, default=0.5, help="data age limit (s)")
-    servo.add_argument("--connect-timeout", type=float, default=20.0, help="seconds")
-    add_servo_arguments(servo)
+    add_field(servo, "--robot", "arm.robot", choices=sorted(ROBOTS))
+    joints_flag(servo)
+    add_field(servo, "--namespace", "ros.wam_namespace")
+    add_field(servo, "--camera-namespace", "ros.camera_namespace")
+    add_field(servo, "--tracker", "tracker.name")
+    add_field(servo, "--depth", "cameras.depth", action=argparse.BooleanOptionalAction)
+    add_field(servo, "--region", "ros.region", type=float, nargs="+", metavar="PX")
+    add_field(servo, "--target", "target", type=float, nargs="+", metavar="Y")
+    add_field(servo, "--stale-after", "ros.stale_after", type=float)
+    add_field(servo, "--connect-timeout", "ros.connect_timeout", type=float)
+    add_servo_fields(servo)
+    add_set(servo)
     servo.set_defaults(func=run_servo)
 
 
@@ -110,9 +115,11 @@ def run_sim_wam(args: argparse.Namespace) -> int:
         node = SimWamNode(robot, simulated_wam(robot), args.namespace)
         camera = ""
     else:
-        from uvs.ros.sim_mujoco import MujocoWamNode
+        from uvs.ros.sim_mujoco import MujocoWamNode, mujoco_wam
+        from uvs.runs.build import demo_world
 
-        node = MujocoWamNode(args.seed, args.namespace, args.camera_namespace, args.camera_rate)
+        sim = mujoco_wam(*demo_world(args.seed))
+        node = MujocoWamNode(sim, args.namespace, args.camera_namespace, args.camera_rate)
         camera = f"; camera on {args.camera_namespace} at {args.camera_rate:g} Hz"
     print(f"uvs ros sim-wam: {robot.name} ({args.physics}) on {args.namespace}{camera}", flush=True)
     try:
@@ -124,66 +131,37 @@ def run_sim_wam(args: argparse.Namespace) -> int:
     return 0
 
 
-def servo_settings(args: argparse.Namespace):  # noqa: ANN201 (uvs.ros.uvs_node.UvsSettings)
-    """Validated settings of ``uvs ros servo`` (nothing connects or moves before)."""
-    from uvs.cli.demo import servo_config
-    from uvs.errors import positive
-    from uvs.ros.task import Task
-    from uvs.ros.uvs_node import UvsSettings
-    from uvs.tracking import make_tracker
-
-    if (args.region is None) != (args.target is None):
-        raise ParameterError("region", args.region, "--region and --target together")
-    if args.gui:
-        check_display()
-        if args.region is not None:
-            raise ParameterError("region", args.region, "no --region/--target with --gui")
-    elif args.real and args.region is None:
-        raise ParameterError("region", None, "--region and --target (or --gui) with --real")
-    make_tracker(args.tracker)  # an unknown name fails here
-    robot = ROBOTS[args.robot]()
-    if not args.joints or any(not 0 <= j < robot.dof for j in args.joints):
-        raise ParameterError("joints", args.joints, f"joint indices in 0..{robot.dof - 1}")
-    return UvsSettings(
-        robot=robot,
-        joints=tuple(args.joints),
-        wam_namespace=args.namespace,
-        camera_namespace=args.camera_namespace,
-        tracker=args.tracker,
-        depth=args.depth,
-        task=None if args.region is None else Task(args.region, args.target),
-        gui=args.gui,
-        servo=servo_config(args),
-        delta=positive("delta", args.delta),
-        stale_after=positive("stale-after", args.stale_after),
-        connect_timeout=positive("connect-timeout", args.connect_timeout),
-    )
-
-
 def check_display() -> None:
     if not os.environ.get("DISPLAY"):
         raise ParameterError("gui", True, "a display (DISPLAY is not set)")
 
 
 def run_servo(args: argparse.Namespace) -> int:
-    return serve(servo_settings(args))
+    from uvs.cli.options import overrides
+    from uvs.runs.config import load_config
+
+    return serve(load_config(None, {**overrides(args), "world": "ros"}))
 
 
-def serve(settings) -> int:  # noqa: ANN001 (uvs.ros.uvs_node.UvsSettings)
-    """Run the UVS node with validated ``settings``; 0 when it reached the goal."""
-    from uvs.cli.demo import ProgressLine
-    from uvs.ros.uvs_node import STOPS, run_uvs
+def serve(config) -> int:  # noqa: ANN001 (RunConfig with world = "ros")
+    """Run the UVS node of ``config`` (validated); 0 when it reached the goal."""
+    from uvs.cli.progress import ProgressLine
+    from uvs.ros.uvs_node import STOPS
+    from uvs.runs.build import build
 
+    if config.gui:
+        check_display()
     _interrupt_on_signals()
     print(
-        f"uvs ros servo: {settings.robot.name} joints {list(settings.joints)} on "
-        f"{settings.wam_namespace}, camera {settings.camera_namespace}, tracker "
-        f"{settings.tracker}",
+        f"uvs ros servo: {config.arm.robot} joints {config.active_joints} on "
+        f"{config.ros.wam_namespace}, camera {config.ros.camera_namespace}, tracker "
+        f"{config.tracker.name}",
         flush=True,
     )
-    progress = ProgressLine(settings.servo.max_steps)
+    progress = ProgressLine(config.servo.max_steps)
     try:
-        result = run_uvs(settings, [progress])
+        with build(config) as run:
+            result = run.execute([progress]).servo
     except STOPS as exc:
         print(f"uvs ros servo: stopped: {exc}", flush=True)
         return 1

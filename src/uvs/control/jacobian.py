@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import logging
+from typing import Literal
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
 
-from uvs.errors import ParameterError, positive
+from uvs.control.stop import StopRequested, StopSignal
+from uvs.errors import ParameterError
 from uvs.protocols import Arm, FeatureSource
 
 log = logging.getLogger(__name__)
@@ -25,17 +28,37 @@ class DegenerateJacobianError(RuntimeError):
         )
 
 
-def explore_jacobian(
-    arm: Arm, source: FeatureSource, delta: float = 0.15, min_relative_norm: float = 0.02
-) -> np.ndarray:
-    """Move each active joint +delta and -delta from the start, most distal first.
+class JacobianConfig(BaseModel):
+    """How the initial Jacobian is estimated."""
 
-    Column j is the central difference (y(+delta) - y(-delta)) / (2 delta); the arm returns to
-    the start after each joint. Raises :class:`DegenerateJacobianError` naming every joint whose
-    column norm is below ``min_relative_norm`` times the largest, and ParameterError when an
-    exploratory position would leave the joint limits (before anything moves).
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    delta: float = Field(0.15, gt=0, le=0.5, description="exploratory motion per joint (rad)")
+    order: Literal["central", "forward"] = Field(
+        "central", description="central: +-delta per joint (eq. 3.6); forward: +delta only"
+    )
+    min_relative_norm: float = Field(
+        0.02, gt=0, lt=1, description="a column weaker than this times the largest is degenerate"
+    )
+
+
+def explore_jacobian(
+    arm: Arm,
+    source: FeatureSource,
+    config: JacobianConfig | None = None,
+    stop: StopSignal | None = None,
+) -> np.ndarray:
+    """Move each active joint +delta (and -delta) from the start, most distal first.
+
+    Column j is the central difference (y(+delta) - y(-delta)) / (2 delta), or with ``order =
+    "forward"`` (y(+delta) - y(0)) / delta; the arm returns to the start after each joint.
+    Raises :class:`DegenerateJacobianError` naming every joint whose column norm is below
+    ``min_relative_norm`` times the largest, ParameterError when an exploratory position would
+    leave the joint limits (before anything moves), and StopRequested when ``stop`` is
+    requested between two motions.
     """
-    delta = positive("delta", delta)
+    cfg = config or JacobianConfig()
+    delta = cfg.delta
     q0 = arm.joint_positions()
     lower, upper = arm.limits.lower, arm.limits.upper
     outside = [
@@ -47,19 +70,26 @@ def explore_jacobian(
         raise ParameterError(
             "delta", delta, f"exploration inside the joint limits (fails for {', '.join(outside)})"
         )
+    signs = (1.0, -1.0) if cfg.order == "central" else (1.0,)
+    y0 = None if cfg.order == "central" else source.measure()
     J = np.zeros((source.size, len(q0)))
     for j in reversed(range(len(q0))):
         samples = []
-        for sign in (1.0, -1.0):
+        for sign in signs:
+            if stop is not None and stop.requested:
+                raise StopRequested(stop.reason)
             q = q0.copy()
             q[j] += sign * delta
             arm.move_to(q)
             samples.append(source.measure())
         arm.move_to(q0)
-        J[:, j] = (samples[0] - samples[1]) / (2 * delta)
+        if cfg.order == "central":
+            J[:, j] = (samples[0] - samples[1]) / (2 * delta)
+        else:
+            J[:, j] = (samples[0] - y0) / delta
         log.debug("exploratory column %s: %s", arm.joint_names[j], J[:, j])
     norms = np.linalg.norm(J, axis=0)
-    weak = np.flatnonzero(norms < min_relative_norm * max(float(norms.max()), 1e-12))
+    weak = np.flatnonzero(norms < cfg.min_relative_norm * max(float(norms.max()), 1e-12))
     if weak.size or not np.any(norms):
         bad = weak if weak.size else np.arange(len(q0))
         raise DegenerateJacobianError([arm.joint_names[j] for j in bad], norms[bad], J)

@@ -1,11 +1,14 @@
-"""The UVS servo loop: waypoints, solve J dq = e, execute, Broyden update, convergence steps.
+"""The UVS loop, the one every run goes through: exploratory Jacobian, then waypoints, solve
+J dq = e, execute, Broyden update, convergence steps.
 
 Position mode sends one ``move_to(q + dq)`` per sub-reach; velocity mode commands ``dq / T`` for
-``T`` seconds (norm-clipped) and goes straight on to the next command (seed 2.3).
+``T`` seconds (norm-clipped) and goes straight on to the next command (seed 2.3). A run ends with
+an :class:`Outcome` and its reason, the arm stopped, whatever happened.
 """
 
 from __future__ import annotations
 
+import enum
 import logging
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -15,9 +18,11 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, PositiveFloat, PositiveInt
 
 from uvs.control.broyden import broyden_update
+from uvs.control.jacobian import DegenerateJacobianError, JacobianConfig, explore_jacobian
 from uvs.control.records import Observer, StepRecord
 from uvs.control.safety import clip_norm, clip_velocity, limit_step
 from uvs.control.solvers import solve
+from uvs.control.stop import StopRequested, StopSignal
 from uvs.control.trajectory import convergence_target, waypoints
 from uvs.errors import ParameterError
 from uvs.features.layout import FeatureLayout
@@ -56,12 +61,24 @@ class ServoConfig(BaseModel):
     divergence_steps: PositiveInt = Field(6, description="stop after error grows this many steps")
 
 
+class Outcome(enum.Enum):
+    """How a run ended."""
+
+    REACHED = "reached"
+    STEP_BUDGET = "step budget"
+    DIVERGED = "diverged"
+    FEATURES_LOST = "features lost"
+    STOPPED = "stopped"
+    DEGENERATE_JACOBIAN = "degenerate Jacobian"
+    FAULT = "fault"  # the arm or a data stream failed (e.g. stale joint states)
+
+
 @dataclass(frozen=True)
 class ServoResult:
-    """How a servo run ended."""
+    """How a servo run ended: ``outcome`` and, for the reason, what happened (``detail``)."""
 
-    success: bool
-    reason: str  # "reached", "step budget", "diverged"
+    outcome: Outcome
+    detail: str
     steps: int
     final_image_error: float
     final_depth_error: float | None
@@ -69,20 +86,28 @@ class ServoResult:
     waypoints: np.ndarray
     start: np.ndarray
     goal: np.ndarray  # at the end (a goal source's last measure)
+    initial_jacobian: np.ndarray | None = None  # the exploratory estimate (None with a model)
+
+    @property
+    def success(self) -> bool:
+        return self.outcome is Outcome.REACHED
+
+    @property
+    def reason(self) -> str:
+        return self.outcome.value + (f": {self.detail}" if self.detail else "")
 
 
 JacobianModel = Callable[[np.ndarray], np.ndarray]
-
-
-class StopRequested(Exception):
-    """Raised by an observer or a clock callback to stop the servo now (e.g. the GUI's stop key)."""
 
 
 class Servo:
     """Drives an ``Arm`` until the features from ``source`` reach ``goal``.
 
     With ``jacobian_model`` (a function of the joint positions) the loop is the model-based
-    servo: it uses that Jacobian at every step instead of the Broyden estimate.
+    servo: it uses that Jacobian at every step instead of the Broyden estimate. ``stop`` is
+    checked before every motion (and within velocity steps); ``faults`` are the exception
+    types of the arm's and streams' failures (e.g. stale ROS data) that end the run as
+    :attr:`Outcome.FAULT`.
     """
 
     def __init__(
@@ -93,22 +118,57 @@ class Servo:
         config: ServoConfig | None = None,
         observers: Sequence[Observer] = (),
         jacobian_model: JacobianModel | None = None,
+        *,
+        exploration: JacobianConfig | None = None,
+        stop: StopSignal | None = None,
+        faults: tuple[type[BaseException], ...] = (),
     ):
         self.arm, self.source, self.layout = arm, source, layout
         self.config = config or ServoConfig()
+        self.exploration = exploration or JacobianConfig()
         self.observers = list(observers)
         self.jacobian_model = jacobian_model
+        self.stop = stop or StopSignal()
+        self.faults = faults
         self._weights = self._row_weights()
 
-    def run(self, goal: np.ndarray | FeatureSource, jacobian: np.ndarray | None) -> ServoResult:
-        """Servo to ``goal`` starting from the estimate ``jacobian`` (ignored with a model).
+    def run(
+        self, goal: np.ndarray | FeatureSource, jacobian: np.ndarray | None = None
+    ) -> ServoResult:
+        """Explore the Jacobian (unless ``jacobian`` is given or there is a model), then servo
+        to ``goal``.
 
         ``goal`` is a feature vector, or a source to follow (e.g. trackers on a target region):
         it is measured every step and the waypoints ahead move with it; once it is lost (the
         tool may hide it as it arrives) its last position is the goal. Ends on success, the
-        step budget, divergence, lost features or a stop request; the arm is stopped in every
-        case.
+        step budget, divergence, lost features, a degenerate Jacobian, a fault or a stop
+        request; the arm is stopped in every case.
         """
+        J0 = jacobian
+        try:
+            if J0 is None and self.jacobian_model is None:
+                J0 = explore_jacobian(self.arm, self.source, self.exploration, self.stop)
+                log.info("initial Jacobian %s", J0.tolist())
+            return self._servo(goal, J0)
+        except (FeatureLost, StopRequested, DegenerateJacobianError, *self.faults) as exc:
+            self.arm.stop()
+            outcome = _outcome_of(exc)
+            goal = goal if isinstance(goal, np.ndarray) else np.full(self.layout.size, np.nan)
+            return ServoResult(
+                outcome,
+                f"while exploring: {exc}",
+                0,
+                np.nan,
+                None,
+                np.zeros((self.layout.size, self.arm.dof)),
+                goal[None],
+                goal,
+                goal,
+            )
+        finally:
+            self.arm.stop()
+
+    def _servo(self, goal: np.ndarray | FeatureSource, jacobian: np.ndarray | None) -> ServoResult:
         cfg, layout = self.config, self.layout
         target_source = goal if hasattr(goal, "measure") else None
         q, y = self.arm.joint_positions(), self.source.measure()
@@ -126,7 +186,7 @@ class Servo:
         path, planned_goal, shown_goal, target_hidden = planned, goal, None, False
         ramp = np.linspace(0.0, 1.0, len(planned))[:, None]  # the start stays, the end follows
         index, phase, growing, steps = 1, "waypoint", 0, 0
-        error, reason = layout.image_error(goal - y), "step budget"
+        error, outcome, detail = layout.image_error(goal - y), Outcome.STEP_BUDGET, ""
         try:
             while True:
                 if target_source is not None and not target_hidden:
@@ -140,9 +200,12 @@ class Servo:
                     self._plan(path, goal)
                     shown_goal = goal
                 if self._reached(goal - y):
-                    reason = "reached"
+                    outcome = Outcome.REACHED
                     break
                 if steps == cfg.max_steps:
+                    break
+                if self.stop.requested:
+                    outcome, detail = Outcome.STOPPED, self.stop.reason
                     break
                 at_goal = index >= len(path) - 1
                 if cfg.convergence_steps and at_goal and error < cfg.convergence_threshold:
@@ -154,17 +217,15 @@ class Servo:
                 error = record.image_error
                 index = min(index + 1, len(path) - 1)
                 if growing >= cfg.divergence_steps:
-                    reason = "diverged"
+                    outcome = Outcome.DIVERGED
                     break
-        except FeatureLost as exc:
-            reason = f"features lost: {exc}"
-        except StopRequested as exc:
-            reason = f"stopped: {exc}"
+        except (FeatureLost, StopRequested, *self.faults) as exc:
+            outcome, detail = _outcome_of(exc), str(exc)
         finally:
             self.arm.stop()
         return ServoResult(
-            success=reason == "reached",
-            reason=reason,
+            outcome=outcome,
+            detail=detail,
             steps=steps,
             final_image_error=layout.image_error(goal - y),
             final_depth_error=layout.depth_error(goal - y),
@@ -172,6 +233,7 @@ class Servo:
             waypoints=path,
             start=path[0],
             goal=goal,
+            initial_jacobian=jacobian,
         )
 
     def _step(
@@ -269,9 +331,28 @@ class Servo:
             return
         qdot = clip_velocity(dq / cfg.step_duration, cfg.max_joint_speed, self.arm.limits.velocity)
         self.arm.command_velocity(qdot)
-        self.arm.clock.sleep(cfg.step_duration)
+        self._wait(cfg.step_duration)
+
+    def _wait(self, seconds: float, slice_s: float = 0.05) -> None:
+        """Sleep ``seconds`` on the arm's clock in slices; a stop request ends the wait (the
+        loop then stops the arm)."""
+        slices = max(1, round(seconds / slice_s))
+        for _ in range(slices):
+            self.arm.clock.sleep(seconds / slices)
+            if self.stop.requested:
+                raise StopRequested(self.stop.reason)
 
     def _notify(self, record: StepRecord) -> None:
         log.debug("step %d %s error %.2f px", record.step, record.phase, record.image_error)
         for observer in self.observers:
             observer.on_step(record)
+
+
+def _outcome_of(exc: BaseException) -> Outcome:
+    if isinstance(exc, FeatureLost):
+        return Outcome.FEATURES_LOST
+    if isinstance(exc, StopRequested):
+        return Outcome.STOPPED
+    if isinstance(exc, DegenerateJacobianError):
+        return Outcome.DEGENERATE_JACOBIAN
+    return Outcome.FAULT

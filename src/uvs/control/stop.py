@@ -22,3 +22,8 @@ class StopSignal:
     @property
     def requested(self) -> bool:
         return self._event.is_set()
+
+
+class StopRequested(Exception):
+    """Raised by the servo loop itself (never by observers or clocks) when it finds a stop
+    requested in the middle of a motion sequence, to unwind to where the run ends."""

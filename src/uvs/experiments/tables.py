@@ -6,9 +6,8 @@ variant and summarises them.
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -16,15 +15,16 @@ from tqdm import tqdm
 
 from uvs.control.servo import ServoConfig
 from uvs.errors import choice
-from uvs.experiments.episode import WORLDS, EpisodeResult, EpisodeSpec, run_episode
+from uvs.experiments.episode import WORLDS, EpisodeResult, episode_config, run_episode
+from uvs.runs.config import merge
 
 
 @dataclass(frozen=True)
 class Variant:
-    """One row of an experiment: a label and the episodes' spec."""
+    """One row of an experiment: a label and what its episodes change in the base config."""
 
     label: dict[str, Any]
-    spec: EpisodeSpec
+    overrides: dict[str, Any] = field(default_factory=dict)
 
 
 SUMMARY_KEYS = (
@@ -60,13 +60,13 @@ def _cameras() -> Iterator[Variant]:
         (1, True, "1 RGB-D camera (u,v,z)"),
         (2, False, "2 cameras (u,v)x2"),
     ):
-        yield Variant({"sensing": name}, EpisodeSpec(cameras=cameras, depth=depth))
+        yield Variant({"sensing": name}, {"cameras": {"count": cameras, "depth": depth}})
 
 
 def _alpha() -> Iterator[Variant]:
     for alpha in (0.1, 0.25, 0.5, 0.75, 1.0):
-        yield Variant({"broyden": f"alpha={alpha}"}, EpisodeSpec(servo=ServoConfig(alpha=alpha)))
-    yield Variant({"broyden": "frozen"}, EpisodeSpec(servo=ServoConfig(update_jacobian=False)))
+        yield Variant({"broyden": f"alpha={alpha}"}, {"servo": {"alpha": alpha}})
+    yield Variant({"broyden": "frozen"}, {"servo": {"update_jacobian": False}})
 
 
 def _model() -> Iterator[Variant]:
@@ -74,7 +74,7 @@ def _model() -> Iterator[Variant]:
         for model_based in (False, True):
             yield Variant(
                 {"scene": scene, "servo": "model-based" if model_based else "UVS"},
-                EpisodeSpec(scene=scene, model_based=model_based),
+                {"scene": scene, "jacobian": {"model_based": model_based}},
             )
 
 
@@ -90,7 +90,7 @@ def _solvers() -> Iterator[Variant]:
             cut = f"damping={config.damping}" if solver == "dls" else f"rcond={config.rcond:g}"
             yield Variant(
                 {"scene": scene, "solver": f"{solver} ({cut})"},
-                EpisodeSpec(scene=scene, servo=config),
+                {"scene": scene, "servo": {"solver": solver, **extra}},
             )
 
 
@@ -133,13 +133,13 @@ def run_experiment(
     _, variants, _ = EXPERIMENTS[name]
     rows: list[dict[str, Any]] = []
     for variant in variants():
-        spec = dataclasses.replace(variant.spec, world_name=world)
+        overrides = merge(variant.overrides, {"world": world})
         if mode is not None:
-            spec = dataclasses.replace(spec, servo=spec.servo.model_copy(update={"mode": mode}))
+            overrides = merge(overrides, {"servo": {"mode": mode}})
         seeds = range(seed, seed + episodes)
         label = " ".join(str(v) for v in variant.label.values())
         bar = tqdm(seeds, desc=label, disable=not progress, leave=False, unit="ep")
-        results = [run_episode(spec, s)[0] for s in bar]
+        results = [run_episode(episode_config(s, overrides))[0] for s in bar]
         rows.append({**variant.label, **summarise(results)})
     if name == "model":  # UVS rows are followed by their model-based row
         for uvs, model in zip(rows[::2], rows[1::2], strict=True):

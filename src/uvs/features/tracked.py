@@ -1,87 +1,91 @@
-"""Features from vision: cameras -> trackers -> stacked (u, v[, z]) per camera (DESIGN data flow).
+"""Features from vision: frames -> trackers -> stacked (u, v[, z]) per camera (DESIGN data flow).
 
-The trackers run on every frame a camera delivers (call :meth:`TrackedFeatures.poll` from the
-clock, e.g. ``SimClock.subscribe``), as they would on a live stream; ``measure`` returns the
-latest tracked centres and the depth of the tracked regions.
+Frames are pushed: whoever has a new frame (a simulated camera on the clock through
+:class:`CameraFeed`, a ROS subscriber thread) calls :meth:`TrackedFeatures.push`; ``measure``
+returns the latest tracked centres and the depth of the tracked regions. Listeners
+(``subscribe``) see every tracked frame with its state, e.g. the run video.
 """
 
 from __future__ import annotations
 
 import logging
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
 from uvs.features.depth import region_depth
 from uvs.features.layout import FeatureLayout
+from uvs.geometry.camera import Intrinsics
 from uvs.protocols import Camera, FeatureLost, Frame, Tracker, TrackState
 
 log = logging.getLogger(__name__)
+
+FrameListener = Callable[[int, Frame, TrackState], None]
 
 
 class TrackedFeatures:
     """A :class:`~uvs.protocols.FeatureSource` made of one tracker per camera (point features)."""
 
     def __init__(
-        self, cameras: Sequence[Camera], trackers: Sequence[Tracker], *, depth: bool = False
+        self, intrinsics: Sequence[Intrinsics], trackers: Sequence[Tracker], *, depth: bool = False
     ):
-        if len(cameras) != len(trackers) or not cameras:
+        if len(intrinsics) != len(trackers) or not trackers:
             raise ValueError("one tracker per camera, at least one camera")
-        self.cameras, self.trackers = list(cameras), list(trackers)
-        sizes = [(c.intrinsics.width, c.intrinsics.height) for c in self.cameras]
-        self.layout = FeatureLayout.points(sizes, 1, depth)
+        self.trackers = list(trackers)
+        self.layout = FeatureLayout.points([(k.width, k.height) for k in intrinsics], 1, depth)
         self.size = self.layout.size
-        self.states: list[TrackState | None] = [None] * len(self.cameras)
-        self.frames: list[Frame | None] = [None] * len(self.cameras)
-        self._lost: str | None = None
+        self._states: list[TrackState | None] = [None] * len(trackers)
+        self._frames: list[Frame | None] = [None] * len(trackers)
+        self._listeners: list[FrameListener] = []
+        self.lost: str | None = None
 
-    def initialize(self, regions: Sequence[np.ndarray]) -> None:
-        """Start each camera's tracker on its region (a point or 4 corners) in the current frame."""
-        for i, (camera, tracker, region) in enumerate(
-            zip(self.cameras, self.trackers, regions, strict=True)
+    def subscribe(self, listener: FrameListener) -> None:
+        """Call ``listener(camera, frame, state)`` after every tracked frame."""
+        self._listeners.append(listener)
+
+    def initialize(self, frames: Sequence[Frame], regions: Sequence[np.ndarray]) -> None:
+        """Start each camera's tracker on its region (a point or 4 corners) in its frame."""
+        for i, (tracker, frame, region) in enumerate(
+            zip(self.trackers, frames, regions, strict=True)
         ):
-            frame = self._read(i, camera)
             tracker.initialize(frame, np.asarray(region, float))
-            self.frames[i] = frame
-            self.states[i] = tracker.update(frame)
-        self._lost = None
+            self._frames[i] = frame
+            self._states[i] = tracker.update(frame)
+        self.lost = None
 
-    def _read(self, i: int, camera: Camera) -> Frame:
-        try:
-            return camera.read()
-        except Exception as exc:  # any camera failure ends the run cleanly
-            raise FeatureLost(f"camera {i} stopped delivering frames: {exc}") from exc
-
-    def poll(self, _dt: float = 0.0) -> None:
-        """Track every camera's newest frame (once per frame; cheap to call every control tick)."""
-        if self._lost is not None or self.states[0] is None:
+    def push(self, camera: int, frame: Frame) -> None:
+        """Track ``camera``'s new ``frame`` (a frame already tracked is ignored)."""
+        last = self._frames[camera]
+        if self.lost is not None or last is None or frame.stamp == last.stamp:
             return
-        for i, (camera, tracker) in enumerate(zip(self.cameras, self.trackers, strict=True)):
-            try:
-                frame = self._read(i, camera)
-            except FeatureLost as exc:
-                self._lost = str(exc)
-                return
-            if self.frames[i] is not None and frame.stamp == self.frames[i].stamp:
-                continue
-            state = tracker.update(frame)
-            self.frames[i], self.states[i] = frame, state
-            if not state.ok:
-                self._lost = f"the tracker of camera {i} lost its target (score {state.score:.3g})"
-                log.warning(self._lost)
-                return
+        state = self.trackers[camera].update(frame)
+        self._frames[camera], self._states[camera] = frame, state
+        for listener in self._listeners:
+            listener(camera, frame, state)
+        if not state.ok:
+            self.fail(f"the tracker of camera {camera} lost its target (score {state.score:.3g})")
+
+    def fail(self, reason: str) -> None:
+        """Mark the features lost (e.g. the camera stopped): ``measure`` raises from now on."""
+        if self.lost is None:
+            self.lost = reason
+            log.warning(reason)
+
+    def latest(self, camera: int = 0) -> tuple[Frame, TrackState] | None:
+        """The newest tracked frame of ``camera`` and its state (None before ``initialize``)."""
+        frame, state = self._frames[camera], self._states[camera]
+        return None if frame is None or state is None else (frame, state)
 
     def measure(self) -> np.ndarray:
-        self.poll()
-        if self._lost is not None:
-            raise FeatureLost(self._lost)
-        if self.states[0] is None:
+        if self.lost is not None:
+            raise FeatureLost(self.lost)
+        if self._states[0] is None:
             raise FeatureLost("the trackers are not initialised")
-        uv = [state.center[None, :] for state in self.states]
+        uv = [state.center[None, :] for state in self._states]
         depths = None
         if self.layout.has_depth:
             depths = []
-            for i, (frame, state) in enumerate(zip(self.frames, self.states, strict=True)):
+            for i, (frame, state) in enumerate(zip(self._frames, self._states, strict=True)):
                 if frame.depth is None:
                     raise FeatureLost(f"camera {i} has no depth stream")
                 z = region_depth(frame.depth, state.corners)
@@ -89,3 +93,32 @@ class TrackedFeatures:
                     raise FeatureLost(f"no valid depth at the tracked point in camera {i}")
                 depths.append(np.array([z]))
         return self.layout.stack(uv, depths)
+
+
+class CameraFeed:
+    """Pulled cameras pushing into tracked features: call it on every clock tick (it reads each
+    camera and pushes the frames it has not seen); a camera that fails marks the features lost."""
+
+    def __init__(self, cameras: Sequence[Camera], features: Sequence[TrackedFeatures]):
+        self.cameras, self.features = list(cameras), list(features)
+
+    def read(self) -> list[Frame]:
+        """The current frame of every camera (:class:`FeatureLost` if one fails)."""
+        return [self._read(i, camera) for i, camera in enumerate(self.cameras)]
+
+    def _read(self, i: int, camera: Camera) -> Frame:
+        try:
+            return camera.read()
+        except Exception as exc:  # any camera failure ends the run cleanly
+            raise FeatureLost(f"camera {i} stopped delivering frames: {exc}") from exc
+
+    def __call__(self, _dt: float = 0.0) -> None:
+        try:
+            frames = self.read()
+        except FeatureLost as exc:
+            for features in self.features:
+                features.fail(str(exc))
+            return
+        for features in self.features:
+            for i, frame in enumerate(frames):
+                features.push(i, frame)

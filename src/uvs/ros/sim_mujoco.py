@@ -1,7 +1,7 @@
 """The MuJoCo WAM and its RealSense-like camera behind ROS (``uvs ros sim-wam --physics mujoco``).
 
-The world is the demo's (``uvs.experiments.vision``: 3-DOF scene, textured hand cube, one RGB-D
-camera); the wam_node sees every joint. The camera renders in its own thread from a private
+The world is the demo's (``uvs.runs.build.demo_world``: 3-DOF scene, textured hand cube, one
+RGB-D camera); the wam_node sees every joint. The camera renders in its own thread from a private
 copy of the state (copied under the node's lock, rendered outside it), so the 500 Hz loop is
 blocked only for the copy. Frames are taken every ``1 / rate`` s of simulated time, and the
 simulation waits for a frame that is due: on a loaded machine it runs slower than real time
@@ -15,11 +15,11 @@ import logging
 import threading
 from dataclasses import dataclass
 
-from uvs.experiments.vision import VisionSpec, auto_selection, vision_world
+from uvs.features.task import Task
 from uvs.robots import ActiveSubset
 from uvs.ros.camera_topics import CameraPublisher
 from uvs.ros.sim_wam_node import SimWamNode
-from uvs.ros.task import Task, publish_task
+from uvs.ros.task import publish_task
 from uvs.sim.mujoco.camera import OffscreenRenderer, RGBDCamera
 from uvs.sim.mujoco.world import CAMERA_SETS, MujocoArm, MujocoWorld
 
@@ -38,14 +38,12 @@ class MujocoWam:
     task: Task
 
 
-def mujoco_wam(seed: int = 0) -> MujocoWam:
-    """The MuJoCo WAM of demo episode ``seed``: the 3-DOF scene's start, cube face and goal."""
-    world = vision_world(VisionSpec(), seed)
-    selection, _ = auto_selection(world, seed)
+def mujoco_wam(world: MujocoWorld, task: Task) -> MujocoWam:
+    """``world`` with a view of its arm with every joint active, and the ``task`` to latch."""
     robot = world.scene.robot()
     every_joint = ActiveSubset(robot, range(robot.dof), locked=world.scene.start)
     arm = MujocoArm(every_joint, world.arm.controller, world.clock, steps=False)
-    return MujocoWam(world, arm, Task(selection.regions[0], selection.goal))
+    return MujocoWam(world, arm, task)
 
 
 class _Snapshot:
@@ -135,12 +133,12 @@ class MujocoWamNode:
 
     def __init__(
         self,
-        seed: int = 0,
+        sim: MujocoWam,
         namespace: str = "/wam",
         camera_namespace: str = "/camera",
         camera_rate: float = 30.0,
     ):
-        self.sim = mujoco_wam(seed)
+        self.sim = sim
         arm = self.sim.arm
         controller = arm.controller
         self.node = SimWamNode(

@@ -1,5 +1,6 @@
-"""The UVS node: a WAM over wam_node, an RGB-D camera over realsense2_camera's topics, a tracker,
-exploratory Jacobian and the servo (velocity mode by default), all on ROS.
+"""The UVS node's ROS side: a WAM over wam_node, an RGB-D camera over realsense2_camera's topics,
+a tracker on every frame; :func:`connect` hands them to the run builder (``uvs.runs.build``),
+which explores and servos as for every other run.
 
 Every frame is tracked, in order, in a thread (:class:`LiveFeatures`) and each tracked point goes
 out on ``/uvs/tracked_point`` (geometry_msgs/PointStamped: x = u, y = v in pixels, z = depth in
@@ -17,24 +18,22 @@ from __future__ import annotations
 import logging
 import threading
 import time
-from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from uvs.clock import WallClock
-from uvs.control.jacobian import explore_jacobian
-from uvs.control.records import Observer, StepRecord
-from uvs.control.servo import Servo, ServoConfig, ServoResult, StopRequested
+from uvs.control.records import StepRecord
 from uvs.features.depth import region_depth
+from uvs.features.task import Task
 from uvs.features.tracked import TrackedFeatures
 from uvs.interface.overlay import OverlayView, view_from
 from uvs.protocols import FeatureLost, Frame, Tracker, TrackState
-from uvs.robots import RobotDescription
+from uvs.robots import robot
 from uvs.ros.camera_topics import RosCamera, StaleFrames
 from uvs.ros.env import check_master, import_ros
-from uvs.ros.task import Task, wait_for_task
+from uvs.ros.task import wait_for_task
 from uvs.ros.wam_client import StaleData, WamClient
 from uvs.tracking import make_tracker
 
@@ -45,21 +44,10 @@ log = logging.getLogger(__name__)
 
 POINT_TOPIC = "/uvs/tracked_point"
 TARGET_TOPIC = "/uvs/tracked_target"  # a target region's tracked centre (GUI pick with ``t``)
-# Why a run can stop before the servo ends it itself: the CLI reports these as one line.
-STOPS = (StaleData, StaleFrames, FeatureLost, TimeoutError, StopRequested)
-
-
-class FrameFeed:
-    """The camera as :class:`LiveFeatures`' trackers see it: the frame handed to them, while the
-    stream is fresh (:class:`StaleFrames` otherwise)."""
-
-    def __init__(self, camera: RosCamera):
-        self.camera, self.intrinsics = camera, camera.intrinsics
-        self.frame: Frame | None = None
-
-    def read(self) -> Frame:
-        self.camera.check()
-        return self.frame
+# The ROS streams' failures: while connecting the CLI reports them as one line; during a run
+# they end it as a fault, the arm stopped.
+FAULTS = (StaleData, StaleFrames, TimeoutError)
+STOPS = (*FAULTS, FeatureLost)
 
 
 class LiveFeatures:
@@ -78,8 +66,8 @@ class LiveFeatures:
         rospy = self._rospy = import_ros("rospy")
         from geometry_msgs.msg import PointStamped
 
-        self.camera, self.feed = camera, FrameFeed(camera)
-        self.tracked = TrackedFeatures([self.feed], [tracker], depth=depth)
+        self.camera = camera
+        self.tracked = TrackedFeatures([camera.intrinsics], [tracker], depth=depth)
         self.layout, self.size = self.tracked.layout, self.tracked.size
         self._msg = PointStamped()
         self._pub = rospy.Publisher(topic, PointStamped, queue_size=1)
@@ -91,12 +79,13 @@ class LiveFeatures:
     def start(self, region: np.ndarray) -> None:
         """Start the tracker on ``region`` (a point or 4 corners) in the newest frame, then track
         every later frame in the thread."""
-        self.feed.frame = self.camera.read()
-        self.tracked.initialize([region])
-        self._stamp = self.feed.frame.stamp
+        frame = self.camera.read()
+        self.tracked.initialize([frame], [region])
+        self._stamp = frame.stamp
         self._thread.start()
 
     def measure(self) -> np.ndarray:
+        self.camera.check()  # StaleFrames when the stream stopped
         newest, limit = self.camera.newest_stamp(), self.camera.stale_after
         with self._lock:
             if not self._lock.wait_for(lambda: self._stamp >= newest, limit):
@@ -107,12 +96,11 @@ class LiveFeatures:
         while not self._stop.is_set():
             frame = self.camera.next_frame(self._stamp, timeout=0.1)
             if frame is None:
-                continue  # stale frames: ``measure`` raises FeatureLost through the feed
+                continue  # stale frames: ``measure`` raises StaleFrames
             with self._lock:
-                self.feed.frame = frame
-                self.tracked.poll()
+                self.tracked.push(0, frame)
                 self._stamp = frame.stamp
-                state, frame = self.tracked.states[0], self.tracked.frames[0]
+                frame, state = self.tracked.latest(0)
                 self._lock.notify_all()
             self._publish(state, frame)
 
@@ -121,12 +109,12 @@ class LiveFeatures:
         any), waiting up to ``timeout`` s; None if none came."""
 
         def ready() -> bool:
-            frame = self.tracked.frames[0]
-            return frame is not None and (newer_than is None or frame.stamp > newer_than)
+            latest = self.tracked.latest(0)
+            return latest is not None and (newer_than is None or latest[0].stamp > newer_than)
 
         with self._lock:
             if self._lock.wait_for(ready, timeout):
-                return self.tracked.frames[0], self.tracked.states[0]
+                return self.tracked.latest(0)
         return None
 
     def _publish(self, state: TrackState, frame: Frame) -> None:
@@ -146,9 +134,9 @@ class GuiRun(WallClock):
 
     Every wait (the servo's velocity steps, the arm's ``move_to``) shows each newly tracked frame
     with the overlay: the region and the target while exploring, then the servo's plan and step.
-    The GUI's keys work: stop and quit raise :class:`StopRequested` from :meth:`sleep`; pause
-    stops the arm's velocity stream and blocks :meth:`sleep` until resumed (a ``move_to`` under
-    way, at most one exploratory motion, still ends).
+    The GUI's keys work: stop and quit request the run's stop (the GUI's ``stop`` signal) and
+    end the wait; pause stops the arm's velocity stream and blocks :meth:`sleep` until resumed
+    (a ``move_to`` under way, at most one exploratory motion, still ends).
     """
 
     def __init__(self, gui: TaskGUI, features: LiveFeatures, goal: np.ndarray):
@@ -164,7 +152,7 @@ class GuiRun(WallClock):
 
     def sleep(self, seconds: float) -> None:
         end = time.monotonic() + seconds
-        while (remaining := end - time.monotonic()) > 0:
+        while (remaining := end - time.monotonic()) > 0 and not self.gui.stop.requested:
             tracked = self.features.latest(self._shown, remaining)
             if tracked is not None:
                 frame, state = tracked
@@ -181,18 +169,16 @@ class GuiRun(WallClock):
 
 @dataclass(frozen=True)
 class UvsSettings:
-    """Where the robot and camera are, what to track, and the servo's choices."""
+    """Where the robot and camera are and what to track (from the run configuration)."""
 
-    robot: RobotDescription
-    joints: tuple[int, ...] = (0, 1, 3)
+    robot_name: str = "wam7"
+    joints: tuple[int, ...] = (0, 1, 3)  # 0-based
     wam_namespace: str = "/wam"
     camera_namespace: str = "/camera"
     tracker: str = "esm"
     depth: bool = True
     task: Task | None = None  # None: the simulated system's pick (uvs.ros.task.TASK_TOPIC)
     gui: bool = False  # pick the task in the task GUI, which then shows the run (task unused)
-    servo: ServoConfig = field(default_factory=ServoConfig)
-    delta: float = 0.15  # exploratory motion (rad)
     stale_after: float = 0.5  # s
     connect_timeout: float = 20.0  # s
 
@@ -208,18 +194,7 @@ class UvsSession:
     goal: np.ndarray
     view: GuiRun | None = None
     target: LiveFeatures | None = None  # a tracked target region: the goal follows it
-
-    def run(self, observers: Sequence[Observer] = ()) -> ServoResult:
-        """Explore the Jacobian, then servo to the goal (the arm is stopped in every case)."""
-        s = self.settings
-        observers = [*observers] if self.view is None else [*observers, self.view]
-        try:
-            J0 = explore_jacobian(self.arm, self.features, s.delta)
-            log.info("initial Jacobian %s", J0.tolist())
-            servo = Servo(self.arm, self.features, self.features.layout, s.servo, observers)
-            return servo.run(self.goal if self.target is None else self.target, J0)
-        finally:
-            self.arm.stop()
+    faults: tuple[type[BaseException], ...] = FAULTS
 
     def close(self) -> None:
         if self.view is not None:
@@ -241,31 +216,31 @@ def connect(settings: UvsSettings, node_name: str = "uvs_servo") -> UvsSession:
     if not rospy.core.is_initialized():
         rospy.init_node(node_name, disable_signals=True)
     arm = WamClient(
-        s.robot,
+        robot(s.robot_name),
         s.joints,
         namespace=s.wam_namespace,
         stale_after=s.stale_after,
         connect_timeout=s.connect_timeout,
     )
-    gui, target_region, started = None, None, []
+    gui, started = None, []
     try:
         camera = RosCamera(
             s.camera_namespace, depth=s.depth, timeout=s.connect_timeout, stale_after=s.stale_after
         )
         if s.gui:
-            gui, task, target_region = _pick(camera, s)
+            gui, task = _pick(camera, s)
         else:
             task = s.task or wait_for_task(timeout=s.connect_timeout)
         features = LiveFeatures(camera, make_tracker(s.tracker), depth=s.depth)
-        goal = features.layout.check_target(task.target, "target")
-        features.start(task.region)
+        goal = features.layout.check_target(task.goal, "target")
+        features.start(task.regions[0])
         started.append(features)
         target = None
-        if target_region is not None:
+        if task.target_regions is not None:
             target = LiveFeatures(
                 camera, make_tracker(s.tracker), depth=s.depth, topic=TARGET_TOPIC
             )
-            target.start(target_region)
+            target.start(task.target_regions[0])
             started.append(target)
     except BaseException:
         if gui is not None:
@@ -274,7 +249,7 @@ def connect(settings: UvsSettings, node_name: str = "uvs_servo") -> UvsSession:
             tracking.close()
         arm.close()
         raise
-    log.info("tracking %s with %s; goal %s", task.region.tolist(), s.tracker, goal.tolist())
+    log.info("tracking %s with %s; goal %s", task.regions[0].tolist(), s.tracker, goal.tolist())
     if gui is None:
         return UvsSession(s, arm, features, goal)
     view = arm.clock = GuiRun(gui, features, goal)
@@ -282,23 +257,11 @@ def connect(settings: UvsSettings, node_name: str = "uvs_servo") -> UvsSession:
     return UvsSession(s, arm, features, goal, view, target)
 
 
-def _pick(camera: RosCamera, settings: UvsSettings) -> tuple[TaskGUI, Task, np.ndarray | None]:
-    """The user's pick in the task GUI on ``camera`` (its window then shows the run), and the
-    target region when the user chose to track the target (``t``)."""
+def _pick(camera: RosCamera, settings: UvsSettings) -> tuple[TaskGUI, Task]:
+    """The user's pick in the task GUI on ``camera`` (its window then shows the run)."""
     from uvs.interface.selection import pick_selection
 
     gui, regions, goal, targets = pick_selection(
         {settings.camera_namespace: camera}, settings.depth, "uvs ros servo"
     )
-    return gui, Task(regions[0], goal), None if targets is None else targets[0]
-
-
-def run_uvs(
-    settings: UvsSettings, observers: Sequence[Observer] = (), node_name: str = "uvs_servo"
-) -> ServoResult:
-    """:func:`connect`, then :meth:`UvsSession.run`; everything is released afterwards."""
-    session = connect(settings, node_name)
-    try:
-        return session.run(observers)
-    finally:
-        session.close()
+    return gui, Task(regions, goal, targets)

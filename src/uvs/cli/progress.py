@@ -1,0 +1,28 @@
+"""The progress of a servo run on the terminal."""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+class ProgressLine:
+    """One line per sub-reach above a progress bar (an observer)."""
+
+    def __init__(self, total: int):
+        from tqdm import tqdm
+
+        self.bar = tqdm(total=total, unit="step", desc="servo", leave=False)
+
+    def on_step(self, record: Any) -> None:
+        import numpy as np
+
+        self.bar.update(1)
+        self.bar.write(
+            f"step {record.step:3d}  {record.phase:<11} waypoint {record.waypoint_index:2d}  "
+            f"error {record.image_error:7.2f} px"
+            + ("" if record.depth_error is None else f"  depth {record.depth_error * 1e3:6.1f} mm")
+            + f"  |dq| {np.linalg.norm(record.dq):.3f} rad  cond {record.condition:8.1f}"
+        )
+
+    def close(self) -> None:
+        self.bar.close()

@@ -1,0 +1,320 @@
+"""The one place that assembles a run: world and arm, cameras, tracker, features, goal, servo.
+
+``build(config) -> Run``; ``Run.execute(observers) -> RunResult`` explores and servos through
+:class:`~uvs.control.servo.Servo`, the same way for the demo, ``uvs servo --config``, the
+experiments, the benches and the ROS node.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from uvs.clock import OBSERVING, SENSING
+from uvs.control.records import Observer
+from uvs.control.servo import Outcome, Servo, ServoResult
+from uvs.control.stop import StopSignal
+from uvs.errors import ParameterError
+from uvs.features.layout import FeatureLayout
+from uvs.features.task import Task
+from uvs.features.tracked import CameraFeed, TrackedFeatures
+from uvs.protocols import Arm, Clock, FeatureSource
+from uvs.runs.config import MARKER, PRIVILEGED, RunConfig
+from uvs.sim.geometric import GeometricWorld, SimWorld
+from uvs.tracking import make_tracker
+
+Errors = Callable[[], tuple[float, float | None]]
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """How a run ended; a success also needs no safety-limit violation."""
+
+    servo: ServoResult
+    violations: int
+    clock_time: float  # the arm's clock at the end (simulated seconds in simulation)
+    true_errors: tuple[float, float | None] | None = None  # simulation: the true tracked point
+
+    @property
+    def outcome(self) -> Outcome:
+        return self.servo.outcome
+
+    @property
+    def success(self) -> bool:
+        return self.servo.success and self.violations == 0
+
+
+@dataclass
+class Run:
+    """A built run, ready to :meth:`execute`; :meth:`close` releases its world and streams."""
+
+    config: RunConfig
+    arm: Arm
+    source: FeatureSource
+    layout: FeatureLayout
+    goal: np.ndarray
+    clock: Clock
+    description: str
+    target: FeatureSource | None = None  # a tracked target: the goal follows it
+    tracked: TrackedFeatures | None = None  # frames and track states (the run video)
+    world: Any = None  # the simulated world, when there is one
+    truth: Errors | None = None  # true errors of the tracked point (simulation, automatic pick)
+    gui: Any = None  # the task window (it shows the run)
+    observers: list[Observer] = field(default_factory=list)
+    faults: tuple[type[BaseException], ...] = ()
+    stop: StopSignal = field(default_factory=StopSignal)
+    closers: list[Callable[[], None]] = field(default_factory=list)
+
+    def execute(self, observers: Sequence[Observer] = ()) -> RunResult:
+        """Explore the Jacobian, then servo to the goal; the arm is stopped whatever happens."""
+        cfg = self.config
+        model = None
+        if cfg.jacobian.model_based:
+            model = self.source.true_jacobian  # the simulated world's calibrated baseline
+        servo = Servo(
+            self.arm,
+            self.source,
+            self.layout,
+            cfg.servo,
+            [*observers, *self.observers],
+            model,
+            exploration=cfg.jacobian,
+            stop=self.stop,
+            faults=self.faults,
+        )
+        result = servo.run(self.goal if self.target is None else self.target)
+        return RunResult(
+            result,
+            int(getattr(self.arm, "violations", 0)),
+            self.clock.now(),
+            None if self.truth is None else self.truth(),
+        )
+
+    def on_tick(self, callback: Callable[[float], None]) -> bool:
+        """Call ``callback`` on every tick of a simulated clock, after physics and sensing
+        (False when the clock has no ticks, e.g. wall time)."""
+        subscribe = getattr(self.clock, "subscribe", None)
+        if subscribe is None:
+            return False
+        subscribe(callback, OBSERVING)
+        return True
+
+    def close(self) -> None:
+        for close in reversed(self.closers):
+            close()
+        self.closers.clear()
+
+    def __enter__(self) -> Run:
+        return self
+
+    def __exit__(self, *_exc: object) -> None:
+        self.close()
+
+
+def goal_for(world: SimWorld, seed: int) -> np.ndarray:
+    """The goal of episode ``seed``: the same for every method compared on that seed."""
+    return world.sample_target(np.random.default_rng([seed, 0]))[1]
+
+
+def build_world(config: RunConfig) -> SimWorld:
+    """The simulated world of ``config`` (sensor noise seeded apart from the goal)."""
+    cams, rng = config.cameras, np.random.default_rng([config.seed, 1])
+    scene = config.servo_scene()
+    if config.world == "geometric":
+        return GeometricWorld.build(
+            scene,
+            cameras=config.camera_count,
+            depth=config.depth,
+            pixel_noise=cams.pixel_noise,
+            depth_noise=cams.depth_noise,
+            latency=cams.latency,
+            rng=rng,
+        )
+    if config.world != "mujoco":
+        raise ParameterError("world", config.world, "a simulated world (geometric or mujoco)")
+    from uvs.sim.mujoco.world import MujocoWorld
+
+    return MujocoWorld.build(
+        scene,
+        cameras=config.camera_count,
+        depth=config.depth,
+        pixel_noise=cams.pixel_noise,
+        depth_noise=cams.depth_noise,
+        latency=cams.latency,
+        rng=rng,
+        # the scene's marker ball is only projected; a tracker needs the textured cube
+        hand="ball" if config.tracker.name == MARKER else "box",
+    )
+
+
+def build(config: RunConfig, world: SimWorld | None = None, task: Task | None = None) -> Run:
+    """Assemble the run of ``config`` (on ``world`` if given; with ``task`` instead of the
+    automatic or GUI pick). Nothing moves."""
+    if config.tracker.name not in (PRIVILEGED, MARKER) and config.world != "geometric":
+        make_tracker(config.tracker.name)  # an unknown name fails here, before anything moves
+    if config.world == "ros":
+        return _ros(config, task)
+    world = world or build_world(config)
+    close = getattr(world, "close", lambda: None)
+    try:
+        if config.world == "geometric" or config.tracker.name == MARKER:
+            return _geometric(config, world)
+        return _mujoco(config, world, task)
+    except BaseException:
+        close()
+        raise
+
+
+def _goal(config: RunConfig, layout: FeatureLayout, default: np.ndarray) -> np.ndarray:
+    return layout.check_target(config.target if config.target else default, "target")
+
+
+def _geometric(config: RunConfig, world: SimWorld) -> Run:
+    goal = _goal(config, world.layout, goal_for(world, config.seed))
+    return Run(
+        config,
+        world.arm,
+        world.sensor,
+        world.layout,
+        goal,
+        world.clock,
+        f"{config.world} WAM ({', '.join(world.arm.joint_names)}), {config.camera_count} "
+        "camera(s) seeing the marker's projection",
+        world=world,
+        closers=[getattr(world, "close", lambda: None)],
+    )
+
+
+def auto_task(world: Any, seed: int) -> tuple[Task, np.ndarray]:
+    """Pick as a user would on the MuJoCo world: the cube face each camera sees, and a reachable
+    goal for the centre of camera 0's face (its point in the tool frame is returned too)."""
+    from uvs.sim.mujoco.picking import facing_face, point_sensor
+    from uvs.sim.mujoco.world import CAMERA_SETS
+
+    picks = [facing_face(world, name) for name in CAMERA_SETS[len(world.sensor.cameras)]]
+    tool_point = picks[0].tool_point
+    truth = point_sensor(world, tool_point, depth=world.layout.has_depth)
+    q_goal, _ = world.sample_target(np.random.default_rng([seed, 0]))
+    return Task([p.corners for p in picks], truth.true_features(q_goal)), tool_point
+
+
+def demo_world(seed: int = 0) -> tuple[Any, Task]:
+    """The demo's MuJoCo world of episode ``seed`` and the pick a user would make in it."""
+    world = build_world(RunConfig(seed=seed))
+    return world, auto_task(world, seed)[0]
+
+
+def _mujoco(config: RunConfig, world: Any, task: Task | None) -> Run:
+    from uvs.sim.mujoco.picking import point_sensor
+    from uvs.sim.mujoco.world import CAMERA_SETS
+
+    names = CAMERA_SETS[config.camera_count]
+    auto, tool_point = auto_task(world, config.seed)
+    gui = None
+    if task is None and config.gui:
+        from uvs.interface.selection import pick_selection
+
+        cameras = {name: world.camera(name) for name in names}
+        gui, regions, goal, target_regions = pick_selection(cameras, config.depth, "uvs")
+        task = Task(regions, goal, target_regions)
+    picked = task is not None or bool(config.target)
+    task = task or auto
+    truth_source = point_sensor(world, tool_point, depth=config.depth)
+    tracked = target = None
+    if config.tracker.name == PRIVILEGED:
+        source: FeatureSource = point_sensor(
+            world,
+            tool_point,
+            depth=config.depth,
+            pixel_noise=config.cameras.pixel_noise,
+            rng=np.random.default_rng([config.seed, 2]),
+        )
+    else:
+        cameras = [world.camera(name) for name in names]
+        tracked = _track(config, cameras, task.regions)
+        feeds = [tracked]
+        if task.target_regions is not None:
+            target = _track(config, cameras, task.target_regions)
+            feeds.append(target)
+        world.clock.subscribe(CameraFeed(cameras, feeds), SENSING)
+        source = tracked
+    layout = source.layout
+    goal = _goal(config, layout, task.goal)
+
+    def true_errors() -> tuple[float, float | None]:
+        e = goal - truth_source.true_features(world.arm.joint_positions())
+        return layout.image_error(e), layout.depth_error(e)
+
+    run = Run(
+        config,
+        world.arm,
+        source,
+        layout,
+        goal,
+        world.clock,
+        f"MuJoCo WAM ({', '.join(world.arm.joint_names)}), {config.camera_count} "
+        f"RGB{'-D' if config.depth else ''} camera(s), tracker {config.tracker.name}",
+        target=target,
+        tracked=tracked,
+        world=world,
+        truth=None if picked else true_errors,
+        gui=gui,
+        closers=[world.close],
+    )
+    if gui is not None:
+        gui.stop = run.stop
+        run.closers.append(gui.close)
+    return run
+
+
+def _track(
+    config: RunConfig, cameras: Sequence[Any], regions: Sequence[np.ndarray]
+) -> TrackedFeatures:
+    """One tracker per camera, started on ``regions`` in the cameras' current frames."""
+    feed = CameraFeed(cameras, [])
+    tracked = TrackedFeatures(
+        [c.intrinsics for c in cameras],
+        [make_tracker(config.tracker.name) for _ in cameras],
+        depth=config.depth,
+    )
+    tracked.initialize(feed.read(), regions)
+    return tracked
+
+
+def _ros(config: RunConfig, task: Task | None) -> Run:
+    from uvs.ros.uvs_node import UvsSettings, connect
+
+    settings = UvsSettings(
+        robot_name=config.arm.robot,
+        joints=tuple(j - 1 for j in config.active_joints),
+        wam_namespace=config.ros.wam_namespace,
+        camera_namespace=config.ros.camera_namespace,
+        tracker=config.tracker.name,
+        depth=config.depth,
+        task=task
+        or (None if config.ros.region is None else Task([config.ros.region], config.target)),
+        gui=config.gui,
+        stale_after=config.ros.stale_after,
+        connect_timeout=config.ros.connect_timeout,
+    )
+    session = connect(settings)
+    run = Run(
+        config,
+        session.arm,
+        session.features,
+        session.features.layout,
+        session.goal,
+        session.arm.clock,
+        f"{config.arm.robot} joints {config.active_joints} on {config.ros.wam_namespace}, "
+        f"camera {config.ros.camera_namespace}, tracker {config.tracker.name}",
+        target=session.target,
+        observers=[] if session.view is None else [session.view],
+        faults=session.faults,
+        closers=[session.close],
+    )
+    if session.view is not None:
+        session.view.gui.stop = run.stop
+    return run

@@ -1,0 +1,80 @@
+"""A run recorded to its folder: the step log, the summary, the plots and the annotated video,
+the same for simulated and real runs."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from uvs.control.records import Observer
+from uvs.interface.recorder import RunRecorder
+from uvs.interface.trace import JointTrace
+from uvs.runs.build import Run, RunResult
+
+VIDEO, GIF = "run.mp4", "run.gif"
+
+
+def run_folder(run: Run, name: str) -> Path:
+    """A new folder for the run under the configured ``recording.out``."""
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    folder = run.config.recording.out / f"{name}-seed{run.config.seed}-{stamp}"
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder
+
+
+def summary_of(run: Run, result: RunResult) -> dict[str, Any]:
+    """The run's ``summary.json``: outcome, errors, and the configuration it ran with."""
+    servo, cfg = result.servo, run.config
+    summary = {
+        "success": result.success,
+        "outcome": result.outcome.name.lower(),
+        "reason": servo.reason,
+        "steps": servo.steps,
+        "final_error_px": _number(servo.final_image_error),
+        "final_depth_error_m": _number(servo.final_depth_error),
+        "limit_violations": result.violations,
+        "sim_time_s" if run.world is not None else "time_s": result.clock_time,
+        "seed": cfg.seed,
+        "world": cfg.world,
+        "scene": run.world.scene.name if run.world is not None else cfg.scene,
+        "cameras": cfg.camera_count,
+        "depth": cfg.depth,
+        "tracker": cfg.tracker.name if cfg.world != "geometric" else "projected points",
+        "goal": servo.goal.tolist(),
+        "final_jacobian": servo.jacobian.tolist() if servo.steps else None,
+        "config": cfg.model_dump(mode="json"),
+    }
+    if result.true_errors is not None:
+        summary["true_final_error_px"], summary["true_final_depth_error_m"] = result.true_errors
+    return summary
+
+
+def _number(value: float | None) -> float | None:
+    return None if value is None or not math.isfinite(value) else float(value)
+
+
+def record(run: Run, folder: Path, observers: Sequence[Observer] = ()) -> dict[str, Any]:
+    """Execute ``run`` writing its folder (log, plots, video, summary); returns the summary."""
+    trace = JointTrace(run.arm)
+    if not run.on_tick(trace):
+        trace = None
+    video = None
+    if run.tracked is not None and (run.config.recording.video or run.gui is not None):
+        from uvs.interface.video import VideoRecorder
+
+        video = VideoRecorder(folder / VIDEO, run.layout, gui=run.gui)
+        run.tracked.subscribe(video)
+        observers = [*observers, video]
+    with RunRecorder(folder, run.layout) as recorder:
+        result = run.execute([recorder, *observers])
+        summary = summary_of(run, result)
+        extra = []
+        if video is not None:
+            video.close(folder / GIF)
+            extra = [VIDEO, GIF] if video.frames_written else []
+        servo = result.servo
+        recorder.finish(summary, servo.waypoints, servo.start, servo.goal, trace, extra)
+    return summary
