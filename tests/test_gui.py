@@ -16,7 +16,8 @@ from conftest import missing_dependency, needs
 
 from uvs.control.jacobian import explore_jacobian
 from uvs.control.records import StepRecord
-from uvs.control.servo import Servo, ServoConfig, StopRequested
+from uvs.control.servo import Servo, ServoConfig
+from uvs.control.stop import StopSignal
 from uvs.control.trajectory import waypoints
 from uvs.features.layout import FeatureLayout
 from uvs.interface.gui import PANEL_HEIGHT, QuitRequested, TaskGUI, corners_problem
@@ -452,19 +453,33 @@ def test_a_screenshot_shows_the_waypoints_where_they_project(x_env, world):
     assert np.all(np.diff(luminance(expected[nearer])) < 0)  # nearer is lighter
 
 
-@needs_x
-@needs_render
-def test_run_keys_pause_resume_and_stop(x_env, world):
+def _run_under_keys(x_env, world, keys: Callable[[Xdo, TaskGUI], None]) -> TaskGUI:
+    """Show frames in a run window (its arm moving) while ``keys`` presses keys; the GUI once
+    its stop was requested."""
     abort = threading.Event()
-    gui = TaskGUI(world.camera("center"), window="uvs keys test")
+    stop = StopSignal()
+    gui = TaskGUI(world.camera("center"), window="uvs keys test", stop=stop)
+    assert gui.stop is stop
     gui.arm = world.arm
     world.arm.command_velocity(np.array([0.2, 0.0, 0.0]))
     assert world.arm.controller.mode == "velocity"
     x = Xdo(x_env, gui.window)
     frame = world.camera("center").read()
     view = OverlayView(step=1, phase="waypoint", image_error=3.0)
+    done = drive(lambda: keys(x, gui), abort)
+    try:
+        while not (stop.requested or abort.is_set()):  # on_frame returns: the keys set a flag
+            gui.on_frame(frame, view)
+    finally:
+        gui.close()
+    done.result(timeout=TIMEOUT)
+    return gui
 
-    def user() -> None:
+
+@needs_x
+@needs_render
+def test_run_keys_pause_resume_and_stop(x_env, world):
+    def user(x: Xdo, gui: TaskGUI) -> None:
         x.key("space")
         wait_for(lambda: gui.paused)
         # pausing stopped the arm: its controller holds instead of following the velocity
@@ -473,28 +488,39 @@ def test_run_keys_pause_resume_and_stop(x_env, world):
         wait_for(lambda: not gui.paused)
         x.key("s")
 
-    done = drive(user, abort)
-    try:
-        with pytest.raises(StopRequested, match="stop key") as stopped:
-            wait_for(lambda: abort.is_set() or gui.on_frame(frame, view))
-    finally:
-        gui.close()
-    done.result(timeout=TIMEOUT)
-    assert not isinstance(stopped.value, QuitRequested)
+    gui = _run_under_keys(x_env, world, user)
+    assert (gui.stop.reason, gui.paused) == ("stop key", False)
+
+
+@needs_x
+@needs_render
+def test_quit_while_paused_ends_the_pause_and_requests_the_stop(x_env, world):
+    def user(x: Xdo, gui: TaskGUI) -> None:
+        x.key("space")
+        wait_for(lambda: gui.paused)
+        x.key("q")
+
+    gui = _run_under_keys(x_env, world, user)
+    assert (gui.stop.reason, gui.paused) == ("quit", False)
 
 
 class PrivilegedView:
-    """Frames of ``camera`` with the true marker as the track state (no tracker needed)."""
+    """Each new frame of ``camera`` with the true marker as its track state (no tracker needed),
+    given to ``listener`` as ``TrackedFeatures`` gives each tracked frame."""
 
-    def __init__(self, world: MujocoWorld, camera):
-        self.world, self.camera = world, camera
-        self.frames: list[Frame | None] = [None]
-        self.states: list[TrackState | None] = [None]
+    def __init__(
+        self, world: MujocoWorld, camera, listener: Callable[[int, Frame, TrackState], None]
+    ):
+        self.world, self.camera, self.listener = world, camera, listener
+        self.stamp: float | None = None
+        self.shown = 0
 
     def poll(self, _dt: float) -> None:
-        uv = marker_uv(self.world)
-        self.frames[0] = self.camera.read()
-        self.states[0] = TrackState(uv[None], uv, ok=True, score=1.0)
+        frame = self.camera.read()
+        if frame.stamp != self.stamp:
+            self.stamp, self.shown = frame.stamp, self.shown + 1
+            uv = marker_uv(self.world)
+            self.listener(0, frame, TrackState(uv[None], uv, ok=True, score=1.0))
 
 
 @pytest.mark.slow
@@ -525,9 +551,8 @@ def test_pick_then_run_to_the_target_under_the_gui(x_env):
         config = ServoConfig(trajectory="line", waypoints=8, max_steps=60)
         target = np.append(selection.target, goal[2])  # the picked pixel at the goal's depth
         path = waypoints(config.trajectory, w.sensor.measure(), target, config.waypoints)
-        seen = PrivilegedView(w, camera)
+        seen = PrivilegedView(w, camera, gui.watch(layout, path))
         w.clock.subscribe(seen.poll)
-        w.clock.subscribe(gui.watch(seen, layout, path))
         result = Servo(w.arm, w.sensor, layout, config, observers=[gui]).run(target, J0)
     finally:
         gui.close()
@@ -535,6 +560,7 @@ def test_pick_then_run_to_the_target_under_the_gui(x_env):
     np.testing.assert_allclose(selection.region[0], tool, atol=2)
     assert result.reason == "reached", result
     assert gui.record is not None and gui.record.step == result.steps
+    assert seen.shown > 0 and not gui.stop.requested
 
 
 @needs_x

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+import av
 import cv2
 import pytest
 from conftest import needs
@@ -37,6 +38,8 @@ def test_records_an_mp4_of_every_camera_with_depth(tmp_path):
     ok, image = video.read()
     assert ok and image.shape == (960, 3 * 640, 3)
     assert int(video.get(cv2.CAP_PROP_FRAME_COUNT)) == 4
+    with av.open(str(out)) as container:  # H.264, which browsers play
+        assert container.streams.video[0].codec_context.name == "h264"
 
 
 @pytest.mark.parametrize(

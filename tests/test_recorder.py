@@ -11,7 +11,8 @@ from matplotlib.image import imread
 
 from uvs.control.records import StepRecord
 from uvs.features.layout import FeatureLayout
-from uvs.interface.plots import depth_colors, plot_camera_view
+from uvs.interface.colormap import depth_colors
+from uvs.interface.plots import plot_camera_view
 from uvs.interface.recorder import RunRecorder, read_steps
 
 SIZES = [(640, 480), (640, 480)]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+import av
 import cv2
 import numpy as np
 import pytest
@@ -40,6 +41,8 @@ def test_track_folder_writes_annotated_video(folder, tmp_path, capsys):
     assert "tracked 5 frames with esm (0 lost)" in capsys.readouterr().out
     capture = cv2.VideoCapture(str(out))
     assert int(capture.get(cv2.CAP_PROP_FRAME_COUNT)) == 5
+    with av.open(str(out)) as video:  # H.264, which browsers play
+        assert video.streams.video[0].codec_context.name == "h264"
 
 
 def test_track_video_file_with_opencv_tracker(folder, tmp_path, capsys):
@@ -70,3 +73,8 @@ def test_track_frames_takes_any_iterator_of_frames():
     frames = [image] + [moved(image, SQUARE, np.full((4, 2), 1.0))[0]]
     states = [s for _, s in track_frames(iter(frames), make_tracker("ic"), SQUARE)]
     assert len(states) == 2 and all(s.ok for s in states)
+
+
+def test_an_unwritable_output_fails_clearly(folder):
+    with pytest.raises(ParameterError, match="output=.*writable video file"):
+        run_track(str(folder), "--point", "250,200", "--output", str(folder / "000.png" / "x.mp4"))

@@ -1,7 +1,8 @@
-"""``uvs sim``: record the MuJoCo scene (the WAM reaching random targets) to PNG frames or MP4.
+"""``uvs sim``: record the MuJoCo scene (the WAM reaching random targets) to PNGs or an MP4.
 
-Headless: frames are rendered offscreen (EGL or OSMesa). ``--out`` ending in ``.mp4`` writes a
-video, anything else a folder of PNGs; ``--depth`` puts the colour-mapped depth beside each view.
+Headless: frames are rendered offscreen (EGL or OSMesa). ``--out`` ending in ``.mp4`` writes an
+H.264 video, anything else a folder of PNGs; ``--depth`` puts the colour-mapped depth (the
+package's one depth colour map) below each view.
 """
 
 from __future__ import annotations
@@ -13,6 +14,8 @@ import cv2
 import numpy as np
 
 from uvs.errors import ParameterError, choice
+from uvs.interface.colormap import depth_image
+from uvs.interface.media import VideoWriter
 from uvs.protocols import Frame
 from uvs.sim.scenes import SCENES, scene
 
@@ -31,16 +34,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.set_defaults(func=run)
 
 
-def depth_image(depth: np.ndarray, max_depth: float = 4.0) -> np.ndarray:
-    """Depth (m, NaN invalid) as an RGB colour map; invalid pixels black."""
-    valid = np.isfinite(depth)
-    scaled = np.zeros(depth.shape, np.uint8)
-    scaled[valid] = np.clip(255 * (1 - depth[valid] / max_depth), 0, 255).astype(np.uint8)
-    rgb = cv2.applyColorMap(scaled, cv2.COLORMAP_TURBO)[..., ::-1]
-    rgb[~valid] = 0
-    return rgb
-
-
 def compose(frames: list[Frame], depth: bool) -> np.ndarray:
     """One RGB image: the views side by side, each with its depth below when asked."""
     tiles = [
@@ -51,33 +44,30 @@ def compose(frames: list[Frame], depth: bool) -> np.ndarray:
 
 
 class FrameSink:
-    """Writes RGB images to an MP4 (``.mp4`` path) or numbered PNGs in a folder."""
+    """Writes RGB images to an H.264 MP4 (``.mp4`` path) or numbered PNGs in a folder."""
 
     def __init__(self, out: Path, fps: float):
-        self.out, self.fps, self.count = out, fps, 0
-        self._video: cv2.VideoWriter | None = None
-        if out.suffix.lower() != ".mp4":
+        self.out, self.count = out, 0
+        self._video: VideoWriter | None = None
+        if out.suffix.lower() == ".mp4":
+            out.parent.mkdir(parents=True, exist_ok=True)
+            self._video = VideoWriter(out, fps, name="out")
+        else:
             out.mkdir(parents=True, exist_ok=True)
 
     def write(self, image: np.ndarray) -> None:
-        bgr = np.ascontiguousarray(image[..., ::-1])
-        if self.out.suffix.lower() == ".mp4":
-            if self._video is None:
-                self.out.parent.mkdir(parents=True, exist_ok=True)
-                size = (bgr.shape[1], bgr.shape[0])
-                self._video = cv2.VideoWriter(
-                    str(self.out), cv2.VideoWriter_fourcc(*"mp4v"), self.fps, size
-                )
-                if not self._video.isOpened():
-                    raise ParameterError("out", str(self.out), "a writable .mp4 path")
-            self._video.write(bgr)
+        if self._video is not None:
+            self._video.write(image)
         else:
-            cv2.imwrite(str(self.out / f"frame_{self.count:05d}.png"), bgr)
+            cv2.imwrite(str(self.out / f"frame_{self.count:05d}.png"), image[..., ::-1])
         self.count += 1
 
-    def close(self) -> None:
+    def __enter__(self) -> FrameSink:
+        return self
+
+    def __exit__(self, *_exc: object) -> None:
         if self._video is not None:
-            self._video.release()
+            self._video.close()
 
 
 def record(args: argparse.Namespace) -> tuple[int, tuple[int, ...]]:
@@ -96,20 +86,19 @@ def record(args: argparse.Namespace) -> tuple[int, tuple[int, ...]]:
     )
     names = world.camera_names if which == "all" else (which,)
     cameras = [world.camera(name) for name in names]
-    sink = FrameSink(args.out, cameras[0].rate)
     shape: tuple[int, ...] = ()
     try:
-        for _ in range(args.frames):
-            if not world.arm.controller.moving:
-                q, _ = world.sample_target(rng)
-                world.show_target(world.sensor.point(q))
-                world.arm.move_to(q, blocking=False)
-            world.clock.sleep(1.0 / cameras[0].rate)
-            image = compose([camera.read() for camera in cameras], args.depth)
-            sink.write(image)
-            shape = image.shape
+        with FrameSink(args.out, cameras[0].rate) as sink:
+            for _ in range(args.frames):
+                if not world.arm.controller.moving:
+                    q, _ = world.sample_target(rng)
+                    world.show_target(world.sensor.point(q))
+                    world.arm.move_to(q, blocking=False)
+                world.clock.sleep(1.0 / cameras[0].rate)
+                image = compose([camera.read() for camera in cameras], args.depth)
+                sink.write(image)
+                shape = image.shape
     finally:
-        sink.close()
         world.close()
     return sink.count, shape
 

@@ -5,12 +5,24 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 from uvs.errors import ParameterError
-from uvs.tracking import DEFAULT_TRACKER, OPENCV_TRACKERS, TRACKERS, make_tracker
-from uvs.tracking.video import draw_state, folder_frames, track_frames, video_frames, webcam_frames
+from uvs.hardware import HardwareUnavailable
+from uvs.hardware.webcam import Webcam
+from uvs.interface.media import VideoWriter
+from uvs.interface.overlay import OverlayView, draw_overlay, tracker_warnings
+from uvs.protocols import TrackState
+from uvs.tracking import (
+    DEFAULT_AM,
+    DEFAULT_SSM,
+    DEFAULT_TRACKER,
+    OPENCV_TRACKERS,
+    TRACKERS,
+    RegistrationParams,
+    make_tracker,
+)
+from uvs.tracking.video import folder_frames, track_frames, video_frames
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -20,12 +32,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     where.add_argument("--corners", help="x0,y0,x1,y1,x2,y2,x3,y3 of the region, in order")
     where.add_argument("--box", help="x,y,width,height of an axis-aligned region")
     where.add_argument("--point", help="x,y of a point")
-    parser.add_argument("--tracker", choices=TRACKERS, default=DEFAULT_TRACKER["name"])
-    parser.add_argument("--am", default=DEFAULT_TRACKER["am"], help="ssd or ncc")
-    parser.add_argument("--ssm", default=DEFAULT_TRACKER["ssm"], help="translation ... homography")
-    parser.add_argument("--resolution", type=int, default=50, help="sampling grid")
-    parser.add_argument("--levels", type=int, default=1, help="pyramid levels")
-    parser.add_argument("--output", default="track.mp4", help="annotated video to write")
+    defaults = RegistrationParams()
+    parser.add_argument("--tracker", choices=TRACKERS, default=DEFAULT_TRACKER)
+    parser.add_argument("--am", default=DEFAULT_AM, help="ssd or ncc")
+    parser.add_argument("--ssm", default=DEFAULT_SSM, help="translation ... homography")
+    parser.add_argument("--resolution", type=int, default=defaults.resolution, help="sampling grid")
+    parser.add_argument("--levels", type=int, default=defaults.levels, help="pyramid levels")
+    parser.add_argument("--output", default="track.mp4", help="annotated H.264 video to write")
     parser.add_argument("--max-frames", type=int, default=0, help="stop after N frames (0: all)")
     parser.set_defaults(func=run)
 
@@ -56,10 +69,21 @@ def open_source(source: str):
         device = source.split(":", 1)[1]
         if not device.isdigit():
             raise ParameterError("source", source, "webcam:N with N a device index")
-        return webcam_frames(int(device))
+        try:
+            return Webcam(int(device)).frames()
+        except HardwareUnavailable as exc:
+            raise ParameterError(
+                "webcam", device, f"the index of a connected camera ({exc})"
+            ) from exc
     if Path(source).is_dir():
         return folder_frames(source)
     return video_frames(source)
+
+
+def annotate(rgb: np.ndarray, state: TrackState) -> np.ndarray:
+    """``rgb`` with the tracked region and its centre drawn; a banner when the tracker is lost."""
+    view = OverlayView(corners=state.corners, center=state.center, warnings=tracker_warnings(state))
+    return draw_overlay(rgb, view)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -74,18 +98,14 @@ def run(args: argparse.Namespace) -> int:
     writer, lost, count = None, 0, 0
     try:
         for frame, state in track_frames(open_source(args.source), tracker, parse_region(args)):
-            if writer is None:
-                h, w = frame.rgb.shape[:2]
-                writer = cv2.VideoWriter(args.output, cv2.VideoWriter_fourcc(*"mp4v"), 30.0, (w, h))
-                if not writer.isOpened():
-                    raise ParameterError("output", args.output, "a writable .mp4/.avi path")
-            writer.write(cv2.cvtColor(draw_state(frame.rgb, state), cv2.COLOR_RGB2BGR))
+            writer = writer or VideoWriter(args.output, 30.0, name="output")
+            writer.write(annotate(frame.rgb, state))
             lost += not state.ok
             count += 1
             if args.max_frames and count >= args.max_frames:
                 break
     finally:
         if writer is not None:
-            writer.release()
+            writer.close()
     print(f"tracked {count} frames with {args.tracker} ({lost} lost); wrote {args.output}")
     return 0

@@ -1,8 +1,10 @@
-"""A webcam through OpenCV: colour only (``Frame.depth`` is None)."""
+"""A webcam through OpenCV: colour only (``Frame.depth`` is None). The package's one webcam
+reader: the GUI, the servo and ``uvs track webcam:N`` all read it."""
 
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
 
 import cv2
 
@@ -45,9 +47,23 @@ class Webcam:
         )
 
     def read(self) -> Frame:
+        frame = self._grab()
+        if frame is None:
+            raise HardwareUnavailable("the webcam stopped delivering frames")
+        return frame
+
+    def frames(self) -> Iterator[Frame]:
+        """Frames until the device (or a video file) stops delivering; then the webcam closes."""
+        try:
+            while (frame := self._grab()) is not None:
+                yield frame
+        finally:
+            self.close()
+
+    def _grab(self) -> Frame | None:
         ok, bgr = self._cap.read()
         if not ok:
-            raise HardwareUnavailable("the webcam stopped delivering frames")
+            return None
         rgb = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
         return Frame(rgb=rgb, depth=None, stamp=time.monotonic(), intrinsics=self.intrinsics)
 

@@ -1,24 +1,23 @@
 """The task GUI (seed 2.2.1): an OpenCV window to pick the task, then watch and control the run.
 
 It works over any :class:`~uvs.protocols.Camera` (it only calls ``read``). :meth:`TaskGUI.pick`
-asks for the task type, what to track on the end effector (``p`` and one click, or ``c`` and four
-corners) and the target point, and returns only a valid :class:`Selection`. During the run it is
-an observer: :meth:`TaskGUI.on_step` keeps the latest record, :meth:`TaskGUI.on_frame` shows the
-overlay and reads the keys; it steers only by raising
-:class:`~uvs.control.servo.StopRequested` (stop and quit keys).
+asks for the kind of task, what to track on the end effector (``p`` and one click, or ``c`` and
+four corners) and the target point, and returns only a valid :class:`PickedTask`. During the run it
+is an observer: :meth:`TaskGUI.on_step` keeps the latest record, :meth:`TaskGUI.on_frame` shows the
+overlay and reads the keys. It steers only through its :class:`~uvs.control.stop.StopSignal`
+(stop and quit keys, closing the window), which the servo loop checks, and by pausing.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Protocol
 
 import cv2
 import numpy as np
 
 from uvs.control.records import StepRecord
-from uvs.control.servo import StopRequested
+from uvs.control.stop import StopSignal
 from uvs.features.layout import FeatureLayout
 from uvs.interface.overlay import (
     CONDITION_LIMIT,
@@ -40,21 +39,23 @@ KEY_HELP = (
 
 
 @dataclass(frozen=True)
-class Task:
+class TaskKind:
     """A kind of visual task the user can choose."""
 
     name: str
     description: str
 
 
-TASKS: dict[str, Task] = {
-    "point-to-point": Task("point-to-point", "bring the tracked point onto a clicked image point"),
+TASK_KINDS: dict[str, TaskKind] = {
+    "point-to-point": TaskKind(
+        "point-to-point", "bring the tracked point onto a clicked image point"
+    ),
 }
 
 
 @dataclass(frozen=True)
-class Selection:
-    """What the user picked: the task, the region to track and the target pixel (with
+class PickedTask:
+    """What the user picked: the kind of task, the region to track and the target pixel (with
     ``target_region``, the centre of a second region to track: a target that may move)."""
 
     task: str
@@ -63,15 +64,8 @@ class Selection:
     target_region: np.ndarray | None = None  # (4, 2) corners, pixels
 
 
-class TrackedFrames(Protocol):
-    """The newest frame and track state per camera (``uvs.features.tracked.TrackedFeatures``)."""
-
-    frames: Sequence[Frame | None]
-    states: Sequence[TrackState | None]
-
-
-class QuitRequested(StopRequested):
-    """The user asked to quit (``q`` or closed the window); the servo stops like on ``s``."""
+class QuitRequested(Exception):
+    """The user quit while picking (``q`` or closed the window): there is no task to run."""
 
 
 def click_problem(point: np.ndarray, width: int, height: int) -> str | None:
@@ -87,18 +81,24 @@ def corners_problem(corners: np.ndarray, width: int, height: int) -> str | None:
 
 
 class TaskGUI:
-    """An OpenCV window over ``camera``: :meth:`pick` the task, then watch the run."""
+    """An OpenCV window over ``camera``: :meth:`pick` the task, then watch the run.
+
+    During the run, ``s``, ``q`` and closing the window request ``stop`` (a new
+    :class:`~uvs.control.stop.StopSignal` unless one is given: pass the servo loop's).
+    """
 
     def __init__(
         self,
         camera: Camera,
         window: str = "uvs task",
-        tasks: Mapping[str, Task] = TASKS,
+        tasks: Mapping[str, TaskKind] = TASK_KINDS,
         poll_ms: int = 30,
+        stop: StopSignal | None = None,
     ):
         if not tasks:
             raise ValueError("at least one task")
         self.camera, self.window, self.tasks, self.poll_ms = camera, window, dict(tasks), poll_ms
+        self.stop = StopSignal() if stop is None else stop
         self.task = next(iter(self.tasks))
         self.record: StepRecord | None = None
         self.paused = False
@@ -131,10 +131,11 @@ class TaskGUI:
         cv2.imshow(self.window, np.vstack([image, panel])[..., ::-1])
 
     def _key(self, wait_ms: int) -> str | None:
-        """Wait up to ``wait_ms`` for a key: a lower-case letter, "enter", "space" or None."""
+        """Wait up to ``wait_ms`` for a key: a lower-case letter, "enter", "space", "closed" (the
+        user closed the window) or None."""
         key = cv2.waitKeyEx(wait_ms)
         if self._opened and cv2.getWindowProperty(self.window, cv2.WND_PROP_VISIBLE) < 1:
-            raise QuitRequested("window closed")
+            return "closed"
         if key in ENTER_KEYS:
             return "enter"
         if key == SPACE_KEY:
@@ -174,7 +175,7 @@ class TaskGUI:
             "confirm": "press Enter or g to start (r to pick again)",
         }[self._stage]
 
-    def pick(self) -> Selection:
+    def pick(self) -> PickedTask:
         """Block until the user picked a valid task, region and target and pressed Enter/g.
 
         Raises :class:`QuitRequested` on ``q`` or when the window is closed.
@@ -186,7 +187,7 @@ class TaskGUI:
             self._show(self._pick_image(frame), self._pick_lines())
             key = self._key(self.poll_ms)
             if key is not None and self._pick_key(key):
-                return Selection(self.task, self.region, self.target, self.target_region)
+                return PickedTask(self.task, self.region, self.target, self.target_region)
             height, width = frame.rgb.shape[:2]
             while self._clicks:
                 self._pick_click(np.array(self._clicks.pop(0)), width, height)
@@ -208,8 +209,8 @@ class TaskGUI:
 
     def _pick_key(self, key: str) -> bool:
         """Handle a key while picking; True when the selection is complete and confirmed."""
-        if key == "q":
-            raise QuitRequested("quit")
+        if key in ("q", "closed"):
+            raise QuitRequested("quit" if key == "q" else "window closed")
         if key.isdigit() and 1 <= int(key) <= len(self.tasks):
             self.task = list(self.tasks)[int(key) - 1]
             self._reset()
@@ -267,9 +268,11 @@ class TaskGUI:
     def on_frame(self, frame: Frame, view: OverlayView) -> None:
         """Show ``frame`` with ``view`` and handle the keys; blocks while paused.
 
-        Raises :class:`~uvs.control.servo.StopRequested` on ``s`` and :class:`QuitRequested`
-        on ``q``: raise them from the servo's observer or clock callbacks to stop at once.
+        ``s`` and ``q`` request :attr:`stop` (and end a pause); closing the window does too, and
+        then nothing more is shown.
         """
+        if self.stop.requested and not self._opened:
+            return
         image = draw_overlay(frame.rgb, view)
         self._show(image, self._run_lines())
         self._run_key(self._key(1))
@@ -279,39 +282,35 @@ class TaskGUI:
 
     def _run_lines(self) -> list[str]:
         state = "PAUSED - space to resume" if self.paused else "running"
+        if self.stop.requested:
+            state = f"stopping ({self.stop.reason})"
         return [f"task: {self.task}   {state}", "space pause/resume   s stop now   q quit"]
 
     def _run_key(self, key: str | None) -> None:
-        if key == "s":
-            raise StopRequested("stop key")
-        if key == "q":
-            raise QuitRequested("quit")
-        if key == "space":
+        reasons = {"s": "stop key", "q": "quit", "closed": "window closed"}
+        if key in reasons:
+            self.stop.request(reasons[key])
+            self.paused = False
+            if key == "closed":
+                self._opened = False  # the user closed it: do not show it again
+        elif key == "space":
             self.paused = not self.paused
             if self.paused and self.arm is not None:
                 self.arm.stop()
 
     def watch(
         self,
-        features: TrackedFrames,
         layout: FeatureLayout,
         waypoints: np.ndarray,
         camera: int = 0,
         condition_limit: float = CONDITION_LIMIT,
-    ) -> Callable[[float], None]:
-        """A clock callback (``SimClock.subscribe``) showing each new tracked frame of ``camera``.
+    ) -> Callable[[int, Frame, TrackState], None]:
+        """A frame listener (``TrackedFeatures.subscribe``) showing each tracked frame of
+        ``camera`` with the overlay; ``waypoints`` is the servo's (N, layout.size) path."""
 
-        ``waypoints`` is the servo's (N, layout.size) path; call it after ``features.poll`` on
-        the same clock so the overlay shows the frame just tracked.
-        """
-        shown: list[float | None] = [None]
+        def show(index: int, frame: Frame, state: TrackState) -> None:
+            if index == camera:
+                view = view_from(self.record, layout, camera, state, waypoints, condition_limit)
+                self.on_frame(frame, view)
 
-        def step(_dt: float) -> None:
-            frame, state = features.frames[camera], features.states[camera]
-            if frame is None or frame.stamp == shown[0]:
-                return
-            shown[0] = frame.stamp
-            view = view_from(self.record, layout, camera, state, waypoints, condition_limit)
-            self.on_frame(frame, view)
-
-        return step
+        return show

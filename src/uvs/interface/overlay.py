@@ -14,7 +14,7 @@ import numpy as np
 
 from uvs.control.records import StepRecord
 from uvs.features.layout import FeatureLayout
-from uvs.interface.plots import depth_colors
+from uvs.interface.colormap import depth_colors
 from uvs.protocols import TrackState
 
 CONDITION_LIMIT = 1e3  # a Jacobian condition number above this is shown as ill-conditioned

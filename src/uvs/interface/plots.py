@@ -10,7 +10,6 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-from matplotlib import colormaps
 from matplotlib.cm import ScalarMappable
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
@@ -18,19 +17,9 @@ from matplotlib.patches import Rectangle
 
 from uvs.control.records import StepRecord
 from uvs.features.layout import FeatureLayout
+from uvs.interface.colormap import DEPTH_CMAP, depth_colors, depth_norm
 
 SUCCESS_THRESHOLD_PX = 1.0
-_DEPTH_CMAP = colormaps["viridis_r"]  # reversed: the nearest depth gets the lightest colour
-
-
-def _depth_norm(depths: np.ndarray) -> Normalize:
-    return Normalize(float(np.min(depths)), float(np.max(depths)))
-
-
-def depth_colors(depths: np.ndarray) -> np.ndarray:
-    """(N, 4) RGBA colours for N depths (m): lighter (higher luminance) for nearer points."""
-    depths = np.asarray(depths, dtype=float).ravel()
-    return _DEPTH_CMAP(_depth_norm(depths)(depths))
 
 
 def _phase_spans(steps: np.ndarray, phases: list[str], phase: str) -> list[tuple[float, float]]:
@@ -122,15 +111,12 @@ def plot_camera_view(
         uv = layout.uv(waypoints, camera).reshape(-1, 2)
         depths = layout.depths(waypoints, camera)
         if depths is not None:
-            colours, mappable = (
-                depth_colors(depths),
-                ScalarMappable(_depth_norm(depths), _DEPTH_CMAP),
-            )
+            colours, mappable = depth_colors(depths), ScalarMappable(depth_norm(depths), DEPTH_CMAP)
             label = "depth (m)"
         else:
             index = np.repeat(np.arange(len(waypoints)), uv.shape[0] // len(waypoints))
             norm = Normalize(0, max(len(waypoints) - 1, 1))
-            colours, mappable = colormaps["plasma"](norm(index)), ScalarMappable(norm, "plasma")
+            colours, mappable = DEPTH_CMAP(norm(index)), ScalarMappable(norm, DEPTH_CMAP)
             label = "waypoint"
         ax.scatter(
             uv[:, 0],

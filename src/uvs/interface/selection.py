@@ -12,7 +12,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from uvs.features.depth import region_depth
-from uvs.interface.gui import Selection, TaskGUI
+from uvs.interface.gui import PickedTask, TaskGUI
 from uvs.protocols import Camera
 
 TARGET_DEPTH_RADIUS = 4  # px: the goal depth is the median over a 9 x 9 window at the target
@@ -51,7 +51,7 @@ def pick_selection(
 
 def _pick(
     gui: TaskGUI, camera: Camera, depth: bool, target_region: bool | None
-) -> tuple[Selection, list[float]]:
+) -> tuple[PickedTask, list[float]]:
     """A valid pick in ``gui`` and the target's depth ([] without ``depth``); ``target_region``:
     whether the target must be a tracked region (None: either)."""
     while True:
@@ -69,7 +69,7 @@ def _pick(
         gui.message = f"refused: {problem}; pick again"
 
 
-def _kind_problem(picked: Selection, target_region: bool | None) -> str | None:
+def _kind_problem(picked: PickedTask, target_region: bool | None) -> str | None:
     if target_region is None or (picked.target_region is not None) == target_region:
         return None
     if target_region:

@@ -1,7 +1,8 @@
-"""Running a tracker over a stream of frames, and the frame sources ``uvs track`` reads.
+"""Running a tracker over a stream of frames, and the recorded sources ``uvs track`` reads.
 
 :func:`track_frames` takes any iterator of :class:`~uvs.protocols.Frame` (a video, an image
-folder, a webcam, or a simulated camera), so every source shares one loop.
+folder, a webcam's :meth:`uvs.hardware.webcam.Webcam.frames`, or a simulated camera), so every
+source shares one loop.
 """
 
 from __future__ import annotations
@@ -61,14 +62,6 @@ def folder_frames(path: str | Path, rate: float = 30.0) -> Iterator[Frame]:
         yield _frame(bgr, index / rate)
 
 
-def webcam_frames(device: int) -> Iterator[Frame]:
-    """Frames of webcam ``device``; fails clearly when there is none."""
-    capture = cv2.VideoCapture(device)
-    if not capture.isOpened():
-        raise ParameterError("webcam", device, "the index of a connected camera (none opened)")
-    return _capture_frames(capture, capture.get(cv2.CAP_PROP_FPS) or 30.0)
-
-
 def track_frames(
     frames: Iterable[Frame], tracker: Tracker, region: np.ndarray
 ) -> Iterator[tuple[Frame, TrackState]]:
@@ -85,18 +78,3 @@ def track_frames(
     yield first, TrackState(corners, corners.mean(axis=0), True, 1.0)
     for frame in iterator:
         yield frame, tracker.update(frame)
-
-
-def draw_state(rgb: np.ndarray, state: TrackState) -> np.ndarray:
-    """A copy of ``rgb`` with the tracked region (green, red when lost) and its centre drawn."""
-    out = np.ascontiguousarray(rgb).copy()
-    colour = (0, 200, 0) if state.ok else (230, 0, 0)
-    if np.all(np.isfinite(state.corners)):
-        points = np.round(state.corners).astype(np.int32).reshape(-1, 1, 2)
-        if len(points) > 1:
-            cv2.polylines(out, [points], True, colour, 2, cv2.LINE_AA)
-        centre = tuple(int(v) for v in np.round(state.center))
-        cv2.drawMarker(out, centre, colour, cv2.MARKER_CROSS, 12, 2)
-    text = f"{'ok' if state.ok else 'LOST'} score {state.score:.3f}"
-    cv2.putText(out, text, (8, 22), cv2.FONT_HERSHEY_SIMPLEX, 0.6, colour, 2, cv2.LINE_AA)
-    return out
