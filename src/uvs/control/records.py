@@ -44,3 +44,13 @@ class Observer(Protocol):
     """
 
     def on_step(self, record: StepRecord) -> None: ...
+
+
+class StepLog(Observer):
+    """Keeps every step record (an observer)."""
+
+    def __init__(self) -> None:
+        self.records: list[StepRecord] = []
+
+    def on_step(self, record: StepRecord) -> None:
+        self.records.append(record)

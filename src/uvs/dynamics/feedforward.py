@@ -9,15 +9,18 @@ velocity reference. :func:`tracking_error` and :func:`servo_time` measure what i
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
+from uvs.clock import PHYSICS
+from uvs.control.records import StepLog
 from uvs.dynamics.models import TorqueModel
 from uvs.dynamics.plant import DriveTrain, SimulatedWam
 from uvs.dynamics.samples import Samples
 from uvs.errors import positive
-from uvs.experiments.episode import EpisodeSpec, StepLog, run_episode
+from uvs.runs.build import build, build_world
+from uvs.runs.config import MARKER, RunConfig
 from uvs.sim.mujoco import mujoco
 
 
@@ -73,26 +76,19 @@ def tracking_error(
     return Tracking(np.sqrt((e**2).mean(axis=0)), np.abs(e).max(axis=0))
 
 
-@dataclass(frozen=True)
-class _PlantSpec(EpisodeSpec):
-    """An episode on the MuJoCo world with the drive train and (optionally) feed-forward."""
+def _with_drive(world, drive: DriveTrain, model: TorqueModel | None):  # noqa: ANN001, ANN202
+    """The MuJoCo ``world`` with the drive train's friction and (optionally) feed-forward."""
+    arm = world.arm
+    drive.apply(arm.model)
 
-    drive: DriveTrain = field(default_factory=DriveTrain)
-    model: TorqueModel | None = None
+    def friction(_: float) -> None:  # after the arm's step: the force for the next one
+        arm.data.qfrc_applied[:] = drive.friction(arm.data.qvel)
 
-    def world(self, seed: int):
-        world = super().world(seed)
-        arm = world.arm
-        self.drive.apply(arm.model)
-
-        def friction(_: float) -> None:  # after the arm's step: the force for the next one
-            arm.data.qfrc_applied[:] = self.drive.friction(arm.data.qvel)
-
-        world.clock.subscribe(friction)
-        mujoco.mj_forward(arm.model, arm.data)
-        if self.model is not None:
-            arm.controller.feedforward = ComputedTorque(self.model, world.clock.period)
-        return world
+    world.clock.subscribe(friction, PHYSICS)
+    mujoco.mj_forward(arm.model, arm.data)
+    if model is not None:
+        arm.controller.feedforward = ComputedTorque(model, world.clock.period)
+    return world
 
 
 def servo_time(
@@ -100,11 +96,19 @@ def servo_time(
 ) -> list[tuple[bool, int, float]]:
     """Velocity-mode servo episodes on the MuJoCo WAM: (success, steps, seconds from the first
     step's end to the last) per seed, with ``model``'s feed-forward or without (None)."""
-    spec = _PlantSpec(scene=scene, world_name="mujoco", model=model)
     out = []
     for seed in seeds:
-        steps = StepLog()
-        episode, _, _ = run_episode(spec, seed, [steps])
-        times = [r.time for r in steps.records]
-        out.append((episode.success, episode.steps, times[-1] - times[0] if times else 0.0))
+        config = RunConfig(
+            world="mujoco",
+            scene=scene,
+            seed=seed,
+            tracker={"name": MARKER},
+            cameras={"count": 2, "depth": False},
+        )
+        log = StepLog()
+        with build(config, _with_drive(build_world(config), DriveTrain(), model)) as run:
+            result = run.execute([log])
+        times = [r.time for r in log.records]
+        span = times[-1] - times[0] if times else 0.0
+        out.append((result.success, result.servo.steps, span))
     return out

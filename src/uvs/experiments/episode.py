@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from uvs.control.records import Observer, StepRecord
+from uvs.control.records import Observer, StepLog
 from uvs.errors import validated
 from uvs.runs.build import RunResult, build
 from uvs.runs.config import RunConfig, merge
@@ -40,16 +40,6 @@ class EpisodeResult:
     final_depth_error: float | None
     max_joint_step: float  # largest ||dq|| the solver asked for, before safety limits (rad)
     violations: int
-
-
-class StepLog(Observer):
-    """Keeps every step record (an observer)."""
-
-    def __init__(self) -> None:
-        self.records: list[StepRecord] = []
-
-    def on_step(self, record: StepRecord) -> None:
-        self.records.append(record)
 
 
 def run_episode(
