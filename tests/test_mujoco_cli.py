@@ -42,6 +42,13 @@ def test_records_an_mp4_of_every_camera_with_depth(tmp_path):
         assert container.streams.video[0].codec_context.name == "h264"
 
 
+def test_an_unwritable_out_names_the_parameter(tmp_path):
+    (tmp_path / "file").write_text("not a folder")
+    for out in (tmp_path / "file" / "x.mp4", tmp_path / "file" / "png"):
+        with pytest.raises(ParameterError, match="out="):
+            _run("--frames", "1", "--camera", "left", "--out", str(out))
+
+
 @pytest.mark.parametrize(
     "argv, name",
     [

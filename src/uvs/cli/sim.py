@@ -20,13 +20,14 @@ from uvs.protocols import Frame
 from uvs.sim.scenes import SCENES, scene
 
 CAMERAS = ("left", "right", "center", "all")
+FPS = 30.0  # camera frames per simulated second, and the video's frame rate
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     parser = sub.add_parser("sim", help="record the simulated WAM scene (PNG frames or MP4)")
     parser.add_argument("--scene", default="3dof", help=f"one of {', '.join(SCENES)}")
     parser.add_argument("--camera", default="all", help=f"one of {', '.join(CAMERAS)}")
-    parser.add_argument("--frames", type=int, default=150, help="frames to record (30 per s)")
+    parser.add_argument("--frames", type=int, default=150, help=f"frames to record ({FPS:g} per s)")
     parser.add_argument("--out", type=Path, default=Path("runs/sim.mp4"), help=".mp4 or a folder")
     parser.add_argument("--hand", default="ball", help="tracked object: ball or box")
     parser.add_argument("--depth", action="store_true", help="show depth beside colour")
@@ -48,12 +49,13 @@ class FrameSink:
 
     def __init__(self, out: Path, fps: float):
         self.out, self.count = out, 0
-        self._video: VideoWriter | None = None
-        if out.suffix.lower() == ".mp4":
-            out.parent.mkdir(parents=True, exist_ok=True)
-            self._video = VideoWriter(out, fps, name="out")
-        else:
-            out.mkdir(parents=True, exist_ok=True)
+        video = out.suffix.lower() == ".mp4"
+        try:
+            (out.parent if video else out).mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            reason = f"{exc.strerror}: {exc.filename}"
+            raise ParameterError("out", str(out), f"a folder that can be made ({reason})") from exc
+        self._video = VideoWriter(out, fps, name="out") if video else None
 
     def write(self, image: np.ndarray) -> None:
         if self._video is not None:
@@ -77,29 +79,28 @@ def record(args: argparse.Namespace) -> tuple[int, tuple[int, ...]]:
     if args.frames < 1:
         raise ParameterError("frames", args.frames, "an integer >= 1")
     which = choice("camera", args.camera, CAMERAS)
+    spec = scene(args.scene)
     rng = np.random.default_rng([args.seed, 0])  # targets; the world's noise has its own
-    world = MujocoWorld.build(
-        scene(args.scene),
-        depth=args.depth,
-        hand=args.hand,
-        rng=np.random.default_rng([args.seed, 1]),
-    )
-    names = world.camera_names if which == "all" else (which,)
-    cameras = [world.camera(name) for name in names]
     shape: tuple[int, ...] = ()
-    try:
-        with FrameSink(args.out, cameras[0].rate) as sink:
+    with FrameSink(args.out, FPS) as sink:  # before the world: a bad --out fails at once
+        world = MujocoWorld.build(
+            spec, depth=args.depth, hand=args.hand, camera_rate=FPS,
+            rng=np.random.default_rng([args.seed, 1]),
+        )  # fmt: skip
+        try:
+            names = world.camera_names if which == "all" else (which,)
+            cameras = [world.camera(name) for name in names]
             for _ in range(args.frames):
                 if not world.arm.controller.moving:
                     q, _ = world.sample_target(rng)
                     world.show_target(world.sensor.point(q))
                     world.arm.move_to(q, blocking=False)
-                world.clock.sleep(1.0 / cameras[0].rate)
+                world.clock.sleep(1.0 / FPS)
                 image = compose([camera.read() for camera in cameras], args.depth)
                 sink.write(image)
                 shape = image.shape
-    finally:
-        world.close()
+        finally:
+            world.close()
     return sink.count, shape
 
 
