@@ -23,9 +23,9 @@ import torch
 from uvs.dynamics.evaluation import segment_split
 from uvs.dynamics.excitation import gaussian_setpoints
 from uvs.dynamics.feedforward import servo_time, tracking_error
-from uvs.dynamics.models import make_model
 from uvs.dynamics.plant import SimulatedWam
 from uvs.dynamics.recording import record_setpoints
+from uvs.dynamics.registry import make_model
 from uvs.dynamics.samples import samples_from
 from uvs.robots import wam7
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import pickle
+import json
 
 import numpy as np
 import pytest
@@ -12,7 +12,7 @@ mujoco = require("mujoco")
 torch = require("torch")
 
 from uvs.dynamics.evaluation import Metrics, segment_split, shuffled_split, table_41  # noqa: E402
-from uvs.dynamics.models import load_model, make_model, save_model  # noqa: E402
+from uvs.dynamics.registry import load_model, make_model, save_model  # noqa: E402
 from uvs.dynamics.regressor import nominal_parameters, rigid_body_regressor  # noqa: E402
 from uvs.dynamics.samples import Samples  # noqa: E402
 from uvs.errors import ParameterError  # noqa: E402
@@ -91,17 +91,18 @@ def test_saved_models_reload_identically(tmp_path, kind: str) -> None:
     assert back.config() == model.config()
 
 
-def test_loading_refuses_pickled_code_and_other_arms(tmp_path) -> None:
+def test_loading_refuses_other_arms_formats_and_bad_weights(tmp_path) -> None:
     path = save_model(
         make_model("mlp", ROBOT, max_epochs=1).fit(_toy(300, 0), _toy(100, 1)), tmp_path / "m"
     )
     with pytest.raises(ParameterError, match="robot"):
         load_model(path, wam4())
-    payload = pickle.dumps(type("Evil", (), {"__reduce__": lambda self: (print, ("pwned",))})())
-    path.with_suffix(".pt").write_bytes(payload)
-    with pytest.raises(ParameterError, match="weights-only"):
+    doc = json.loads(path.read_text())
+    doc["parameters"]["hidden.weight"] = doc["parameters"]["hidden.weight"][:-1]
+    path.write_text(json.dumps(doc))
+    with pytest.raises(ParameterError, match="hidden.weight"):
         load_model(path, ROBOT)
-    path.write_text('{"format": "other"}')
+    path.write_text('{"format": "uvs-dynamics-model/1"}')  # weights in a .pt file: train again
     with pytest.raises(ParameterError, match="format"):
         load_model(path, ROBOT)
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 import numpy as np
 
@@ -28,7 +29,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     train = commands.add_parser("train", help="fit a model on datasets (split by segment)")
     train.add_argument("datasets", nargs="+")
     train.add_argument("--model", default="hybrid", help="mean, linear, physics, mlp, ...")
-    train.add_argument("--out", required=True, help="model file (.json; networks add .pt)")
+    train.add_argument("--out", required=True, help="model file (.json)")
     train.add_argument("--split", choices=("segment", "shuffled"), default="segment")
     train.add_argument("--seed", type=int, default=0)
     train.add_argument("--robot", choices=sorted(ROBOTS), default="wam7")
@@ -51,7 +52,8 @@ def run_collect(args: argparse.Namespace) -> int:
     joint = None if args.joint is None else robot.joint_index(args.joint)
     points = gaussian_setpoints(robot, rng, args.count, spread=args.spread, joint=joint)
     if args.source == "ros":
-        from uvs.dynamics.recording import record_ros
+        from uvs.dynamics.dataset import Dataset
+        from uvs.ros.recording import record_joint_states
         from uvs.ros.wam_client import WamClient
 
         client = WamClient(robot, range(robot.dof))
@@ -60,7 +62,9 @@ def run_collect(args: argparse.Namespace) -> int:
             for q in points:
                 client.move_to(q)
 
-        data = record_ros(robot, args.seconds, drive=drive)
+        s = record_joint_states(robot.dof, args.seconds, drive=drive)
+        meta = {"excitation": "ros", "namespace": "/wam"}
+        data = Dataset(robot.name, robot.names, s.time, s.position, s.velocity, s.effort, meta)
     else:
         from uvs.dynamics.plant import SimulatedWam
         from uvs.dynamics.recording import record_fourier, record_setpoints
@@ -85,9 +89,16 @@ def _samples(paths: list[str], robot):
 
 def run_train(args: argparse.Namespace) -> int:
     from uvs.dynamics.evaluation import run_trial, segment_split, shuffled_split
-    from uvs.dynamics.models import save_model
+    from uvs.dynamics.networks import TorchMissing, training
+    from uvs.dynamics.registry import model_class, save_model
     from uvs.dynamics.samples import Samples
 
+    if model_class(args.model).needs_torch:
+        try:
+            training(args.model)
+        except TorchMissing as exc:
+            print(f"uvs: {exc}", file=sys.stderr)
+            return 2
     robot = ROBOTS[args.robot]()
     parts = _samples(args.datasets, robot)
     samples = Samples.concat(parts)
@@ -109,7 +120,7 @@ def run_train(args: argparse.Namespace) -> int:
 def run_evaluate(args: argparse.Namespace) -> int:
     from uvs.dynamics.dataset import load_dataset
     from uvs.dynamics.evaluation import Metrics, plot_prediction
-    from uvs.dynamics.models import load_model
+    from uvs.dynamics.registry import load_model
     from uvs.dynamics.samples import samples_from
 
     robot = ROBOTS[args.robot]()

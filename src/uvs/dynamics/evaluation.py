@@ -15,7 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uvs.dynamics.models import TorqueModel, make_model
+from uvs.dynamics.models import TorqueModel
+from uvs.dynamics.registry import make_model
 from uvs.dynamics.samples import Samples
 from uvs.errors import ParameterError
 from uvs.robots import RobotDescription

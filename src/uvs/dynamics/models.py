@@ -2,14 +2,12 @@
 
 Plain baselines (training mean, linear regression) and the physics baseline (rigid-body
 regressor of :mod:`uvs.dynamics.regressor` plus per-joint viscous and Coulomb friction, least
-squares) live here; the PyTorch networks in :mod:`uvs.dynamics.networks`. A saved model is a JSON
-file (kind, robot, config, small parameters) and, for networks, a ``.pt`` file beside it holding
-only a ``state_dict`` (loaded with ``weights_only=True``: no pickled code is ever executed).
+squares) live here; the networks in :mod:`uvs.dynamics.networks`; the kinds by name and the
+model files in :mod:`uvs.dynamics.registry`.
 """
 
 from __future__ import annotations
 
-import json
 from abc import ABC, abstractmethod
 from collections.abc import Iterator
 from pathlib import Path
@@ -17,13 +15,11 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from uvs.dynamics.dataset import read_json
 from uvs.dynamics.regressor import rigid_body_regressor
 from uvs.dynamics.samples import Samples
 from uvs.errors import ParameterError, positive
 from uvs.robots import RobotDescription
 
-FORMAT = "uvs-dynamics-model/1"
 CHUNK = 2500  # samples per regressor block (keeps the einsums in cache)
 
 
@@ -37,6 +33,7 @@ class TorqueModel(ABC):
     """Predicts joint torques (N, dof) from joint states (q, qdot[, qddot])."""
 
     kind: ClassVar[str]
+    needs_torch: ClassVar[bool] = False  # fitting does (prediction never)
 
     def __init__(self, robot: RobotDescription):
         self.robot = robot
@@ -56,7 +53,7 @@ class TorqueModel(ABC):
 
     @abstractmethod
     def parameters(self) -> dict[str, Any]:
-        """Fitted parameters kept in the JSON file (networks keep weights in a .pt file)."""
+        """Fitted parameters as plain numbers (what the model file keeps)."""
 
     @abstractmethod
     def load_parameters(self, params: dict[str, Any], source: Path) -> None:
@@ -69,7 +66,8 @@ class TorqueModel(ABC):
             )
 
 
-def _array(params: dict, name: str, source: Path, shape: tuple[int, ...]) -> np.ndarray:
+def parameter_array(params: dict, name: str, source: Path, shape: tuple[int, ...]) -> np.ndarray:
+    """``params[name]`` as a finite float array of ``shape`` (else a ParameterError)."""
     try:
         value = np.asarray(params[name], float)
     except (KeyError, TypeError, ValueError):
@@ -96,7 +94,7 @@ class MeanModel(TorqueModel):
         return {"mean": self.mean.tolist()}
 
     def load_parameters(self, params: dict[str, Any], source: Path) -> None:
-        self.mean = _array(params, "mean", source, (self.robot.dof,))
+        self.mean = parameter_array(params, "mean", source, (self.robot.dof,))
 
 
 def _linear_inputs(s: Samples) -> np.ndarray:
@@ -121,7 +119,9 @@ class LinearModel(TorqueModel):
         return {"weights": self.weights.tolist()}
 
     def load_parameters(self, params: dict[str, Any], source: Path) -> None:
-        self.weights = _array(params, "weights", source, (3 * self.robot.dof + 1, self.robot.dof))
+        self.weights = parameter_array(
+            params, "weights", source, (3 * self.robot.dof + 1, self.robot.dof)
+        )
 
 
 class PhysicsModel(TorqueModel):
@@ -190,65 +190,4 @@ class PhysicsModel(TorqueModel):
         return {"theta": self.theta.tolist()}
 
     def load_parameters(self, params: dict[str, Any], source: Path) -> None:
-        self.theta = _array(params, "theta", source, (self.size,))
-
-
-def model_kinds() -> dict[str, type[TorqueModel]]:
-    """Every model kind by name (the networks only when torch is installed)."""
-    kinds: dict[str, type[TorqueModel]] = {
-        m.kind: m for m in (MeanModel, LinearModel, PhysicsModel)
-    }
-    try:
-        from uvs.dynamics.networks import NETWORKS
-    except ImportError:
-        return kinds
-    return kinds | NETWORKS
-
-
-def make_model(kind: str, robot: RobotDescription, **config: Any) -> TorqueModel:
-    kinds = model_kinds()
-    if kind not in kinds:
-        raise ParameterError("model", kind, f"one of {', '.join(kinds)}")
-    return kinds[kind](robot, **config)
-
-
-def save_model(model: TorqueModel, path: str | Path) -> Path:
-    """Write ``path`` (.json) and, for networks, its weights beside it (``.pt``)."""
-    path = Path(path).with_suffix(".json")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    doc = {
-        "format": FORMAT,
-        "kind": model.kind,
-        "robot": model.robot.name,
-        "dof": model.robot.dof,
-        "config": model.config(),
-        "parameters": model.parameters(),
-    }
-    path.write_text(json.dumps(doc, indent=1), encoding="utf-8")
-    save_weights = getattr(model, "save_weights", None)
-    if save_weights is not None:
-        save_weights(path.with_suffix(".pt"))
-    return path
-
-
-def load_model(path: str | Path, robot: RobotDescription) -> TorqueModel:
-    """Read a model saved by :func:`save_model` for ``robot``; refuse another arm's model."""
-    path = Path(path).with_suffix(".json")
-    doc = read_json(path, "model file")
-    if doc.get("format") != FORMAT:
-        raise ParameterError(f"{path}: format", doc.get("format"), FORMAT)
-    if doc.get("robot") != robot.name or doc.get("dof") != robot.dof:
-        raise ParameterError(
-            f"{path}: robot", f"{doc.get('robot')} ({doc.get('dof')} joints)", robot.name
-        )
-    try:
-        model = make_model(doc.get("kind"), robot, **dict(doc.get("config") or {}))
-    except TypeError as exc:
-        raise ParameterError(
-            f"{path}: config", doc.get("config"), f"valid options ({exc})"
-        ) from None
-    model.load_parameters(dict(doc.get("parameters") or {}), path)
-    load_weights = getattr(model, "load_weights", None)
-    if load_weights is not None:
-        load_weights(path.with_suffix(".pt"))
-    return model
+        self.theta = parameter_array(params, "theta", source, (self.size,))

@@ -1,60 +1,69 @@
-"""PyTorch inverse-dynamics networks: the seed's MLP, with acceleration input, and the hybrid.
+"""Inverse-dynamics networks: the seed's MLP, with acceleration input, and the hybrid.
 
 - ``mlp``: the seed's network, (q, qdot) 14 -> 100 tanh -> 7 (linear output), MSE, Adam;
 - ``mlp_acc``: the same with qddot as input too (21 inputs);
 - ``hybrid``: the physics baseline plus an ``mlp_acc`` trained on its residual.
 
-Training uses at most ``max_samples`` evenly strided training samples (400 Hz neighbours are
-nearly duplicates; striding keeps every part of the trajectories). Inputs and targets are
-standardised with training statistics; training stops early when the
-validation loss has not improved for ``patience`` epochs and keeps the best weights. All
-randomness (initialisation, batch order) comes from a ``torch.Generator`` seeded by ``fit``.
+Training uses PyTorch (:mod:`uvs.dynamics.training`, the ``dynamics`` extra) on at most
+``max_samples`` evenly strided training samples (400 Hz neighbours are nearly duplicates;
+striding keeps every part of the trajectories). Prediction does not need torch: the weights
+are plain arrays and the forward pass (standardise, tanh layer, linear layer, unscale) is numpy.
 """
 
 from __future__ import annotations
 
 from dataclasses import replace
 from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 import numpy as np
-import torch
-from torch import nn
-from tqdm import tqdm
 
-from uvs.dynamics.models import PhysicsModel, TorqueModel, strided
+from uvs.dynamics.models import PhysicsModel, TorqueModel, parameter_array, strided
 from uvs.dynamics.samples import Samples
 from uvs.errors import ParameterError, positive
 from uvs.robots import RobotDescription
 
 INPUTS = {"mlp": ("q", "qd"), "mlp_acc": ("q", "qd", "qdd"), "hybrid": ("q", "qd", "qdd")}
+INSTALL = "pip install 'uvs-servo[dynamics]'"
+
+
+class TorchMissing(ImportError):
+    """Training a network needs PyTorch, which is not installed."""
+
+    def __init__(self, kind: str):
+        super().__init__(
+            f"training {kind} needs PyTorch, which is not installed: {INSTALL} "
+            "(in a checkout, ./dev.sh uvs dynamics ... installs it)"
+        )
+
+
+def training(kind: str) -> ModuleType:
+    """:mod:`uvs.dynamics.training`; :class:`TorchMissing` when torch is not installed."""
+    try:
+        from uvs.dynamics import training as module
+    except ModuleNotFoundError as exc:
+        if exc.name != "torch":
+            raise
+        raise TorchMissing(kind) from None
+    return module
 
 
 def _inputs(s: Samples, names: tuple[str, ...]) -> np.ndarray:
     return np.concatenate([getattr(s, n) for n in names], axis=1)
 
 
-class _Net(nn.Module):
-    def __init__(self, inputs: int, hidden: int, outputs: int):
-        super().__init__()
-        self.hidden, self.out = nn.Linear(inputs, hidden), nn.Linear(hidden, outputs)
-        for name in ("x_mean", "x_std", "y_mean", "y_std"):
-            self.register_buffer(name, torch.zeros(inputs if name[0] == "x" else outputs))
-
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return self.out(torch.tanh(self.hidden(x)))
-
-    def init(self, g: torch.Generator) -> None:
-        for layer in (self.hidden, self.out):
-            bound = 1.0 / np.sqrt(layer.in_features)
-            nn.init.uniform_(layer.weight, -bound, bound, generator=g)
-            nn.init.uniform_(layer.bias, -bound, bound, generator=g)
+def forward(w: dict[str, np.ndarray], x: np.ndarray) -> np.ndarray:
+    """The network on raw inputs ``x`` (N, inputs): standardise, tanh layer, linear, unscale."""
+    h = np.tanh(((x - w["x_mean"]) / w["x_std"]) @ w["hidden.weight"].T + w["hidden.bias"])
+    return (h @ w["out.weight"].T + w["out.bias"]) * w["y_std"] + w["y_mean"]
 
 
 class MLPModel(TorqueModel):
     """One tanh hidden layer on (q, qdot[, qddot]); ``kind`` picks the inputs."""
 
     kind = "mlp"
+    needs_torch = True
 
     def __init__(
         self,
@@ -75,7 +84,6 @@ class MLPModel(TorqueModel):
         self.patience, self.max_samples = patience, max_samples
         self.lr = positive("lr", lr)
         self.inputs = INPUTS[self.kind]
-        self.net = _Net(len(self.inputs) * robot.dof, hidden, robot.dof)
         self.history: list[float] = []
 
     def config(self) -> dict[str, Any]:
@@ -84,75 +92,51 @@ class MLPModel(TorqueModel):
 
     def fit(self, train: Samples, val: Samples, seed: int = 0, progress: bool = False):
         self._check(train)
+        trainer = training(self.kind)
         train = strided(train, self.max_samples)
-        g = torch.Generator().manual_seed(int(seed))
-        self.net.init(g)
-        x, y = _inputs(train, self.inputs), train.torques()
-        net = self.net
-        for name, values in (("x", x), ("y", y)):
-            getattr(net, f"{name}_mean").copy_(torch.as_tensor(values.mean(0)))
-            getattr(net, f"{name}_std").copy_(torch.as_tensor(np.maximum(values.std(0), 1e-6)))
-        xt, yt = self._scaled(x, y)
-        xv, yv = self._scaled(_inputs(val, self.inputs), val.torques())
-        opt = torch.optim.Adam(net.parameters(), lr=self.lr)
-        best, best_state, waited = np.inf, None, 0
-        epochs = tqdm(range(self.max_epochs), desc=self.kind, disable=not progress, unit="epoch")
-        for _ in epochs:
-            net.train()
-            for idx in torch.randperm(len(xt), generator=g).split(self.batch):
-                opt.zero_grad()
-                loss = nn.functional.mse_loss(net(xt[idx]), yt[idx])
-                loss.backward()
-                opt.step()
-            net.eval()
-            with torch.no_grad():
-                v = float(nn.functional.mse_loss(net(xv), yv))
-            self.history.append(v)
-            epochs.set_postfix(val=f"{v:.4f}")
-            if v < best - 1e-5:
-                best, waited = v, 0
-                best_state = {k: t.clone() for k, t in net.state_dict().items()}
-            else:
-                waited += 1
-                if waited >= self.patience:
-                    break
-        net.load_state_dict(best_state)
+        self.weights, self.history = trainer.train_mlp(
+            _inputs(train, self.inputs),
+            train.torques(),
+            _inputs(val, self.inputs),
+            val.torques(),
+            hidden=self.hidden,
+            lr=self.lr,
+            batch=self.batch,
+            max_epochs=self.max_epochs,
+            patience=self.patience,
+            seed=seed,
+            progress=progress,
+            label=self.kind,
+        )
         return self
-
-    def _scaled(self, x: np.ndarray, y: np.ndarray) -> tuple[torch.Tensor, torch.Tensor]:
-        n = self.net
-        xt = (torch.as_tensor(x, dtype=torch.float32) - n.x_mean) / n.x_std
-        return xt, (torch.as_tensor(y, dtype=torch.float32) - n.y_mean) / n.y_std
 
     def _network(self, s: Samples) -> np.ndarray:
         self._check(s)
-        n = self.net
-        x = (torch.as_tensor(_inputs(s, self.inputs), dtype=torch.float32) - n.x_mean) / n.x_std
-        with torch.no_grad():
-            return (n(x) * n.y_std + n.y_mean).numpy().astype(float)
+        return forward(self.weights, _inputs(s, self.inputs))
 
     def predict(self, samples: Samples) -> np.ndarray:
         return self._network(samples)
 
+    def _shapes(self) -> dict[str, tuple[int, ...]]:
+        n, h, dof = len(self.inputs) * self.robot.dof, self.hidden, self.robot.dof
+        return {
+            "hidden.weight": (h, n),
+            "hidden.bias": (h,),
+            "out.weight": (dof, h),
+            "out.bias": (dof,),
+            "x_mean": (n,),
+            "x_std": (n,),
+            "y_mean": (dof,),
+            "y_std": (dof,),
+        }
+
     def parameters(self) -> dict[str, Any]:
-        return {}
+        return {k: self.weights[k].tolist() for k in self._shapes()}
 
     def load_parameters(self, params: dict[str, Any], source: Path) -> None:
-        return None
-
-    def save_weights(self, path: Path) -> None:
-        torch.save(self.net.state_dict(), path)
-
-    def load_weights(self, path: Path) -> None:
-        try:
-            state = torch.load(path, weights_only=True)
-            self.net.load_state_dict(state)
-        except FileNotFoundError:
-            raise ParameterError("weights", str(path), "an existing .pt file") from None
-        except Exception as exc:  # torch raises UnpicklingError, RuntimeError, KeyError ...
-            raise ParameterError(
-                f"{path}", "refused", f"a weights-only state_dict of this network ({exc})"
-            ) from None
+        self.weights = {
+            k: parameter_array(params, k, source, shape) for k, shape in self._shapes().items()
+        }
 
 
 class AccelerationMLPModel(MLPModel):
@@ -176,6 +160,7 @@ class HybridModel(MLPModel):
         return super().config() | {"physics": self.physics.config()}
 
     def fit(self, train: Samples, val: Samples, seed: int = 0, progress: bool = False):
+        training(self.kind)  # before the physics fit: say at once that torch is missing
         train = strided(train, self.max_samples)
         self.physics.fit(train, val, seed)
 
@@ -188,12 +173,8 @@ class HybridModel(MLPModel):
         return self.physics.predict(samples) + self._network(samples)
 
     def parameters(self) -> dict[str, Any]:
-        return self.physics.parameters()
+        return super().parameters() | self.physics.parameters()
 
     def load_parameters(self, params: dict[str, Any], source: Path) -> None:
+        super().load_parameters(params, source)
         self.physics.load_parameters(params, source)
-
-
-NETWORKS: dict[str, type[TorqueModel]] = {
-    m.kind: m for m in (MLPModel, AccelerationMLPModel, HybridModel)
-}

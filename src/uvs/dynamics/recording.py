@@ -1,15 +1,13 @@
-"""Recording joint states while an arm follows an excitation: the MuJoCo WAM or a real one (ROS).
+"""Recording joint states while the simulated WAM follows an excitation.
 
 The simulated recorder samples (time, position, velocity, effort) at ``rate`` Hz from the 500 Hz
 loop, so, like the seed's ~400 Hz listener, samples are 2 or 4 ms apart; effort is the commanded
 torque of the tick, as wam_node publishes it. Sensor noise is added to the recorded signals.
+A real WAM is recorded over ROS by :mod:`uvs.ros.recording` (``uvs dynamics collect --source ros``).
 """
 
 from __future__ import annotations
 
-import logging
-import time as wall
-from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -19,8 +17,6 @@ from uvs.dynamics.dataset import Dataset
 from uvs.dynamics.excitation import FourierTrajectory
 from uvs.dynamics.plant import DEFAULT_NOISE, SensorNoise, SimulatedWam
 from uvs.errors import ParameterError, in_range, positive
-
-log = logging.getLogger(__name__)
 
 
 class _Log:
@@ -117,51 +113,3 @@ def record_fourier(
     ctrl.hold()
     info = {"excitation": "fourier", "duration": duration, "rate": rate, **(meta or {})}
     return log_.dataset(wam.robot.name, wam.robot.names, noise, rng, info)
-
-
-def record_ros(
-    robot,
-    duration: float,
-    *,
-    namespace: str = "/wam",
-    drive: Callable[[], None] | None = None,
-    progress: bool = True,
-    meta: dict[str, Any] | None = None,
-) -> Dataset:
-    """Listen to ``{namespace}/joint_states`` for ``duration`` s (wall time) on a running ROS.
-
-    ``drive`` (e.g. a loop of :meth:`uvs.ros.wam_client.WamClient.move_to` over set-points) runs
-    while the listener records; without it the recorder only listens.
-    """
-    from uvs.ros.env import check_master, import_ros
-
-    positive("duration", duration)
-    check_master()
-    rospy = import_ros("rospy")
-    from sensor_msgs.msg import JointState
-
-    rows: list[tuple[float, Sequence[float], Sequence[float], Sequence[float]]] = []
-
-    def on_state(msg) -> None:  # noqa: ANN001 (rospy message)
-        if len(msg.position) == robot.dof:
-            rows.append((msg.header.stamp.to_sec(), msg.position, msg.velocity, msg.effort))
-
-    if not rospy.core.is_initialized():
-        rospy.init_node("uvs_dynamics_recorder", anonymous=True, disable_signals=True)
-    sub = rospy.Subscriber(f"{namespace.rstrip('/')}/joint_states", JointState, on_state)
-    start = wall.monotonic()
-    try:
-        if drive is not None:
-            drive()
-        with tqdm(total=duration, desc="recording", disable=not progress, unit="s") as bar:
-            while (elapsed := wall.monotonic() - start) < duration:
-                bar.n = round(min(elapsed, duration), 1)
-                bar.refresh()
-                wall.sleep(0.1)
-    finally:
-        sub.unregister()
-    log.info("recorded %d joint states from %s", len(rows), namespace)
-    t = np.array([r[0] for r in rows])
-    q, qd, tau = (np.array([r[i] for r in rows], dtype=float) for i in (1, 2, 3))
-    info = {"excitation": "ros", "namespace": namespace, **(meta or {})}
-    return Dataset(robot.name, robot.names, t - t[0] if t.size else t, q, qd, tau, info)
