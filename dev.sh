@@ -76,7 +76,7 @@ ensure_venv() {  # ensure_venv PROFILE
     cv=$("$VENV/bin/python" -c 'from importlib.metadata import version; print(version("opencv-contrib-python"))')
     pip_install --force-reinstall --no-deps "opencv-contrib-python==$cv"
     for other in "${!EXTRAS[@]}"; do
-        includes "$profile" "$other" && touch "$VENV/.installed-$other-$hash"
+        if includes "$profile" "$other"; then touch "$VENV/.installed-$other-$hash"; fi
     done
 }
 
