@@ -1,4 +1,5 @@
-"""``uvs servo --config``: TOML run configurations, validated all at once before anything moves."""
+"""Run configurations (TOML files, flags, ``--set``): one model, validated all at once before
+anything moves."""
 
 from __future__ import annotations
 
@@ -7,9 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from uvs.cli.config import load_config
 from uvs.cli.main import main
 from uvs.errors import ConfigError
+from uvs.runs.config import RunConfig, load_config, parse_overrides
 
 EXAMPLES = Path(__file__).parents[1] / "examples"
 
@@ -109,6 +110,59 @@ trajectory = "line"
     assert main(["servo", "--config", str(path), "--out", str(tmp_path / "runs")]) == 0
     (run,) = (tmp_path / "runs").iterdir()
     summary = json.loads((run / "summary.json").read_text())
-    assert summary["success"] and summary["config"]["mode"] == "position"
+    assert summary["success"] and summary["config"]["servo"]["mode"] == "position"
     steps = [json.loads(line) for line in (run / "steps.jsonl").read_text().splitlines()]
     assert all(len(s["q"]) == 2 for s in steps)  # J2 and J4 only
+
+
+def test_set_overrides_any_field_and_flags_beat_the_file(tmp_path: Path) -> None:
+    path = _write(tmp_path, 'world = "geometric"\n[servo]\nalpha = 0.25\n')
+    cfg = load_config(path, parse_overrides(["servo.alpha=0.75", "jacobian.order=forward"]))
+    assert cfg.servo.alpha == 0.75 and cfg.jacobian.order == "forward"
+    assert cfg.world == "geometric"  # the file's value where nothing overrides it
+    assert parse_overrides(["arm.active_joints=[2, 4]", "tracker.name=lmes"]) == {
+        "arm": {"active_joints": [2, 4]},
+        "tracker": {"name": "lmes"},
+    }
+    with pytest.raises(ConfigError) as err:
+        load_config(None, parse_overrides(["servo.alpha=7", "servo.colour=red"]))
+    assert len(err.value.problems) == 2
+    with pytest.raises(ConfigError, match="section.key=value"):
+        parse_overrides(["alpha"])
+
+
+def test_cli_defaults_come_from_the_model(capsys) -> None:  # noqa: ANN001
+    """``uvs demo --help`` shows the model's defaults; no flag re-types one."""
+    with pytest.raises(SystemExit):
+        main(["demo", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    defaults = RunConfig()
+    for flag, value in (
+        ("--alpha", defaults.servo.alpha),
+        ("--step-duration", defaults.servo.step_duration),
+        ("--delta", defaults.jacobian.delta),
+        ("--tracker", defaults.tracker.name),
+        ("--max-steps", defaults.servo.max_steps),
+    ):
+        assert f"(default: {value};" in text.split(flag, 2)[-1][:400], flag
+
+
+def test_flags_and_set_reach_the_run(tmp_path: Path) -> None:
+    out = tmp_path / "runs"
+    argv = ["demo", "--world", "geometric", "--seed", "2", "--out", str(out), "--headless"]
+    assert main([*argv, "--delta", "0.1", "--set", "servo.waypoints=9"]) == 0
+    (run,) = out.iterdir()
+    config = json.loads((run / "summary.json").read_text())["config"]
+    assert config["jacobian"]["delta"] == 0.1 and config["servo"]["waypoints"] == 9
+    assert config["seed"] == 2 and config["cameras"]["count"] is None  # geometric: 2 cameras
+
+
+def test_wam4_config_runs_on_the_geometric_world(tmp_path: Path) -> None:
+    path = _write(
+        tmp_path, 'world = "geometric"\nscene = "3dof"\n[arm]\nrobot = "wam4"\n'
+    )
+    assert main(["servo", "--config", str(path), "--out", str(tmp_path / "runs")]) == 0
+    (run,) = (tmp_path / "runs").iterdir()
+    steps = [json.loads(line) for line in (run / "steps.jsonl").read_text().splitlines()]
+    assert all(len(s["q"]) == 3 for s in steps)
+    assert json.loads((run / "summary.json").read_text())["config"]["arm"]["robot"] == "wam4"

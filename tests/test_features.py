@@ -3,19 +3,19 @@ and the runs that end cleanly when the camera or the tracker fails."""
 
 from __future__ import annotations
 
-import dataclasses
-
 import cv2
 import numpy as np
 import pytest
 from conftest import needs
 
-from uvs.control.jacobian import explore_jacobian
-from uvs.control.servo import Servo, ServoConfig
-from uvs.experiments.vision import VisionSpec, auto_selection, build_vision_run, vision_world
+from uvs.clock import SENSING
+from uvs.control.servo import Outcome, Servo, ServoConfig
 from uvs.features.depth import region_depth
-from uvs.features.tracked import TrackedFeatures
+from uvs.features.task import Task
+from uvs.features.tracked import CameraFeed, TrackedFeatures
 from uvs.protocols import FeatureLost, Frame
+from uvs.runs.build import auto_task, build, build_world
+from uvs.runs.config import RunConfig
 from uvs.sim.mujoco._gl import render_problem
 from uvs.sim.mujoco.picking import point_sensor
 from uvs.tracking import make_tracker
@@ -55,21 +55,20 @@ class Failing:
 
 
 def _tracked_world(seed: int = 0, how: str | None = None):  # noqa: ANN202
-    spec = VisionSpec()
-    world = vision_world(spec, seed)
-    selection, tool_point = auto_selection(world, seed)
+    world = build_world(RunConfig(seed=seed))
+    task, tool_point = auto_task(world, seed)
     camera = world.camera("center")
-    tracked = TrackedFeatures(
-        [camera if how is None else Failing(camera, how)], [make_tracker("esm")], depth=True
-    )
-    tracked.initialize(selection.regions)
-    world.clock.subscribe(tracked.poll)
-    return world, tracked, point_sensor(world, tool_point, depth=True), selection
+    camera = camera if how is None else Failing(camera, how)
+    tracked = TrackedFeatures([camera.intrinsics], [make_tracker("esm")], depth=True)
+    feed = CameraFeed([camera], [tracked])
+    tracked.initialize(feed.read(), task.regions)
+    world.clock.subscribe(feed, SENSING)
+    return world, tracked, point_sensor(world, tool_point, depth=True), task, camera
 
 
 @needs_render
 def test_tracked_centre_and_depth_follow_the_true_face_centre():
-    world, tracked, truth, _ = _tracked_world()
+    world, tracked, truth, _, _ = _tracked_world()
     try:
         for dq in ([0.0, 0.0, 0.0], [0.15, -0.1, 0.2]):
             world.arm.move_to(world.arm.joint_positions() + np.array(dq))
@@ -90,18 +89,16 @@ def test_tracked_centre_and_depth_follow_the_true_face_centre():
     ],
 )
 def test_failing_vision_ends_the_servo_with_the_reason_and_the_arm_stopped(how, reason):
-    world, tracked, _, selection = _tracked_world(how=how)
-    camera = tracked.cameras[0]
+    world, tracked, _, task, camera = _tracked_world(how=how)
 
     class FailAtStep3:
         def on_step(self, record) -> None:  # noqa: ANN001
             camera.failed = record.step >= 3
 
     try:
-        J0 = explore_jacobian(world.arm, tracked)
         servo = Servo(world.arm, tracked, tracked.layout, ServoConfig(), [FailAtStep3()])
-        result = servo.run(selection.goal, J0)
-        assert not result.success and reason in result.reason, result.reason
+        result = servo.run(task.goal)  # explores, then servos
+        assert result.outcome is Outcome.FEATURES_LOST and reason in result.reason, result.reason
         assert result.steps <= 4  # ended in the sub-reach after the failure
         world.clock.sleep(0.5)
         np.testing.assert_allclose(world.arm.joint_velocities(), 0.0, atol=1e-3)
@@ -115,17 +112,43 @@ def test_failing_vision_ends_the_servo_with_the_reason_and_the_arm_stopped(how, 
 def test_target_regions_become_a_tracked_goal_source():
     """A selection with a target region (here a patch of the static floor): the run's goal is
     measured by its own trackers, at the region's centre and depth."""
-    spec = VisionSpec()
-    world = vision_world(spec, 0)
-    selection, _ = auto_selection(world, 0)
+    config = RunConfig()
+    world = build_world(config)
+    auto, _ = auto_task(world, 0)
     patch = np.array([[80.0, 380.0], [120.0, 380.0], [120.0, 420.0], [80.0, 420.0]])
-    tracked_goal = dataclasses.replace(selection, target_regions=[patch])
     try:
-        run = build_vision_run(spec, 0, world, tracked_goal)
+        run = build(config, world, Task(auto.regions, auto.goal, [patch]))
         world.clock.sleep(0.2)
         frame = world.camera("center").read()
         goal = run.target.measure()
         np.testing.assert_allclose(goal[:2], [100.0, 400.0], atol=0.5)
         assert goal[2] == pytest.approx(region_depth(frame.depth, patch), abs=0.01)
+    finally:
+        world.close()
+
+
+class _Listener:
+    def __init__(self) -> None:
+        self.seen: list[tuple[int, float, bool]] = []
+
+    def __call__(self, camera: int, frame: Frame, state) -> None:  # noqa: ANN001
+        self.seen.append((camera, frame.stamp, state.ok))
+
+
+@needs_render
+def test_pushed_frames_are_tracked_once_each_and_listeners_see_them():
+    """Every new frame pushed is tracked and shown to the listeners once; a frame pushed
+    again (the same stamp) is not; the latest state is what ``measure`` reports."""
+    world, tracked, truth, _, camera = _tracked_world()
+    listener = _Listener()
+    tracked.subscribe(listener)
+    try:
+        world.clock.sleep(0.5)  # 15 frames at 30 Hz of simulated time
+        stamps = [stamp for _, stamp, _ in listener.seen]
+        assert len(stamps) == len(set(stamps)) and 14 <= len(stamps) <= 16
+        frame, state = tracked.latest(0)
+        tracked.push(0, frame)  # the same frame again: ignored
+        assert len(listener.seen) == len(stamps) and frame.stamp == stamps[-1]
+        np.testing.assert_allclose(tracked.measure()[:2], state.center)
     finally:
         world.close()

@@ -8,9 +8,8 @@ import time
 import numpy as np
 import pytest
 
-from uvs.control.servo import ServoConfig
 from uvs.errors import ParameterError
-from uvs.experiments.episode import EpisodeSpec, run_episode
+from uvs.experiments.episode import episode_config, run_episode
 from uvs.experiments.tables import run_experiment
 from uvs.protocols import Arm, FeatureSource
 from uvs.sim.mujoco.world import MujocoWorld
@@ -118,8 +117,6 @@ def test_unknown_names_are_refused():
     with pytest.raises(ParameterError, match="scene"):
         scene("9dof")
     with pytest.raises(ParameterError, match="world"):
-        EpisodeSpec(world_name="gazebo").world(0)
-    with pytest.raises(ParameterError, match="world"):
         run_experiment("cameras", 1, 0, world="gazebo")
     with pytest.raises(ParameterError, match="cameras"):
         MujocoWorld.build(scene("3dof"), cameras=3)
@@ -128,8 +125,9 @@ def test_unknown_names_are_refused():
 
 
 def _success_rate(episodes: int, mode: str = "velocity") -> float:
-    spec = EpisodeSpec(world_name="mujoco", servo=ServoConfig(mode=mode))
-    return float(np.mean([run_episode(spec, seed)[0].success for seed in range(episodes)]))
+    overrides = {"world": "mujoco", "servo": {"mode": mode}}
+    configs = [episode_config(seed, overrides) for seed in range(episodes)]
+    return float(np.mean([run_episode(config)[0].success for config in configs]))
 
 
 @pytest.mark.parametrize("mode", ["velocity", "position"])

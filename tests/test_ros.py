@@ -220,17 +220,17 @@ def test_efforts_are_the_commanded_torques(client) -> None:  # noqa: ANN001
 def test_camera_topics_match_a_direct_render(client) -> None:  # noqa: ANN001
     """The sim camera's frames equal a render of the same state here (depth within its noise)."""
     from uvs.ros.camera_topics import RosCamera
-    from uvs.ros.sim_mujoco import mujoco_wam
+    from uvs.runs.build import demo_world
 
     client.stop()
     time.sleep(0.3)  # at rest, so the frame and the joint states show the same state
     frame = RosCamera("/mujoco/camera", timeout=20.0).read()
-    direct = mujoco_wam(0)  # the node's world: same scene, cube and target ball
+    direct, _ = demo_world(0)  # the node's world: same scene, cube and target ball
     try:
-        direct.world.arm.data.qpos[:] = client._full_positions()
-        expected = direct.world.camera("center").read()
+        direct.arm.data.qpos[:] = client._full_positions()
+        expected = direct.camera("center").read()
     finally:
-        direct.world.close()
+        direct.close()
     assert frame.intrinsics == expected.intrinsics and frame.rgb.shape == (480, 640, 3)
     assert np.abs(frame.rgb.astype(int) - expected.rgb).mean() < 1.0
     valid = np.isfinite(frame.depth) & np.isfinite(expected.depth)
@@ -540,10 +540,12 @@ def test_ros_camera_keeps_frames_for_a_consumer_that_falls_behind(ros_node: None
 def test_sim_camera_never_skips_a_frame_of_simulated_time(ros_node: None) -> None:
     """One frame per 1/rate s of simulated time even at a rate the renderer cannot keep up
     with in real time: the simulation waits for a due frame (and runs slower)."""
-    from uvs.ros.sim_mujoco import MujocoWamNode
+    from uvs.ros.sim_mujoco import MujocoWamNode, mujoco_wam
+    from uvs.runs.build import demo_world
 
     rate = 90.0
-    node = MujocoWamNode(0, "/lockstep/wam", "/lockstep/camera", camera_rate=rate)
+    sim = mujoco_wam(*demo_world(0))
+    node = MujocoWamNode(sim, "/lockstep/wam", "/lockstep/camera", camera_rate=rate)
     node.spin(duration=3.0)
     simulated = node.sim.world.clock.now()
     assert simulated > 0.2

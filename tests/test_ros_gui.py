@@ -117,11 +117,11 @@ def _wait_log(log: Path, text: str, process: subprocess.Popen, timeout: float = 
 
 def _task() -> tuple[np.ndarray, np.ndarray]:
     """The corners of the cube face and the goal of the simulated system's episode 0."""
-    from uvs.ros.sim_mujoco import mujoco_wam
+    from uvs.runs.build import demo_world
 
-    sim = mujoco_wam(0)
-    sim.world.close()
-    return sim.task.region, sim.task.target
+    world, task = demo_world(0)
+    world.close()
+    return task.regions[0], task.goal
 
 
 def _pick(x: Xdo, corners: np.ndarray, target: Callable[[], None]) -> None:

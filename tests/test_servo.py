@@ -8,10 +8,11 @@ import numpy as np
 import pydantic
 import pytest
 
-from uvs.control.jacobian import DegenerateJacobianError, explore_jacobian
+from uvs.control.jacobian import DegenerateJacobianError, JacobianConfig, explore_jacobian
 from uvs.control.records import StepRecord
 from uvs.control.safety import clip_velocity, limit_step
-from uvs.control.servo import Servo, ServoConfig
+from uvs.control.servo import Outcome, Servo, ServoConfig
+from uvs.control.stop import StopSignal
 from uvs.errors import ConfigError, ParameterError, validated
 from uvs.protocols import FeatureLost, JointLimits
 from uvs.sim.geometric import GeometricWorld
@@ -74,7 +75,7 @@ def test_explore_jacobian_matches_analytic(cameras, depth):
     if depth:
         world.sensor.depth_noise = 0.0
     q0 = world.arm.joint_positions()
-    J = explore_jacobian(world.arm, world.sensor, delta=DELTA)
+    J = explore_jacobian(world.arm, world.sensor, JacobianConfig(delta=DELTA))
     J_true = world.sensor.true_jacobian(q0)
     assert J.shape == J_true.shape == (world.sensor.size, 3)
     assert np.linalg.norm(J - J_true) / np.linalg.norm(J_true) < 0.05
@@ -88,7 +89,7 @@ def test_explore_jacobian_order_and_central_differences():
     arm = RecordingArm(world.arm)
     source = RecordingSource(world.sensor, world.arm)
     q0 = world.arm.joint_positions()
-    J = explore_jacobian(arm, source, delta=DELTA)
+    J = explore_jacobian(arm, source, JacobianConfig(delta=DELTA))
 
     expected = []
     for j in (2, 1, 0):  # most distal first: J4, J2, J1
@@ -113,7 +114,7 @@ def test_singular_column_is_reported():
     sc = dataclasses.replace(scene("3dof"), start=(0.0,) * 7, marker=(0.0, 0.0, 0.15))
     world = _world(noise=0.5, sc=sc)
     with pytest.raises(DegenerateJacobianError) as info:
-        explore_jacobian(world.arm, world.sensor, delta=DELTA)
+        explore_jacobian(world.arm, world.sensor, JacobianConfig(delta=DELTA))
     err = info.value
     assert err.joints == ["J1"]
     assert "J1" in str(err)
@@ -125,21 +126,15 @@ def test_singular_column_is_reported():
 
 
 def test_exploration_outside_limits_raises_before_moving():
-    world = _world()
-    q0, t0 = world.arm.joint_positions(), world.clock.now()
-    with pytest.raises(ParameterError) as info:
-        explore_jacobian(world.arm, world.sensor, delta=2.1)  # J2 +-2.1 leaves [-2, 2]
-    assert info.value.name == "delta"
-    assert "J2" in str(info.value)
-    np.testing.assert_array_equal(world.arm.joint_positions(), q0)
-    assert world.clock.now() == t0
+    with pytest.raises(pydantic.ValidationError, match="delta"):
+        JacobianConfig(delta=2.1)  # more than any exploratory motion needs
 
     near_limit = list(scene("3dof").start)
     near_limit[3] = 3.0  # J4 upper limit 3.1
     world = _world(sc=dataclasses.replace(scene("3dof"), start=tuple(near_limit)))
     arm = RecordingArm(world.arm)
     with pytest.raises(ParameterError) as info:
-        explore_jacobian(arm, world.sensor, delta=DELTA)
+        explore_jacobian(arm, world.sensor, JacobianConfig(delta=DELTA))
     assert info.value.name == "delta"
     assert "J4" in str(info.value) and "J1" not in str(info.value)
     assert arm.targets == []
@@ -296,7 +291,7 @@ def test_servo_reaches_random_targets(mode):
     for _ in range(n_targets):
         world.arm.move_to(start)
         _, goal = world.sample_target(rng)
-        J = explore_jacobian(world.arm, world.sensor, delta=DELTA)
+        J = explore_jacobian(world.arm, world.sensor, JacobianConfig(delta=DELTA))
         checker.start(J)
         result = Servo(world.arm, world.sensor, world.layout, config, [checker]).run(goal, J)
         checker.finish(result)
@@ -332,7 +327,7 @@ def test_servo_follows_a_target_source_that_moves():
             if record.step == 3:
                 holder.arm.move_to(q_moved)
 
-    J = explore_jacobian(world.arm, world.sensor, delta=DELTA)
+    J = explore_jacobian(world.arm, world.sensor, JacobianConfig(delta=DELTA))
     config = ServoConfig()
     result = Servo(world.arm, world.sensor, world.layout, config, [MoveTheTarget()]).run(
         holder.sensor, J
@@ -367,7 +362,7 @@ def test_a_target_source_lost_near_the_end_keeps_its_last_position():
         return original()
 
     holder.sensor.measure = measure
-    J = explore_jacobian(world.arm, world.sensor, delta=DELTA)
+    J = explore_jacobian(world.arm, world.sensor, JacobianConfig(delta=DELTA))
     result = Servo(world.arm, world.sensor, world.layout, ServoConfig(), [counter]).run(
         holder.sensor, J
     )
@@ -414,7 +409,7 @@ def test_depth_features_servo_reaches():
     for _ in range(5):
         world.arm.move_to(start)
         _, goal = world.sample_target(rng)
-        J = explore_jacobian(world.arm, world.sensor, delta=DELTA)
+        J = explore_jacobian(world.arm, world.sensor, JacobianConfig(delta=DELTA))
         assert J.shape == (3, 3)
         checker.start(J)
         result = Servo(world.arm, world.sensor, world.layout, config, [checker]).run(goal, J)
@@ -431,7 +426,7 @@ def test_depth_threshold_is_part_of_success():
     # depth noise of 1 mm makes a 1 um depth threshold unreachable, whatever the image error
     world = _world(cameras=1, depth=True, noise=0.5, seed=46)
     _, goal = world.sample_target(np.random.default_rng(47))
-    J = explore_jacobian(world.arm, world.sensor, delta=DELTA)
+    J = explore_jacobian(world.arm, world.sensor, JacobianConfig(delta=DELTA))
     config = ServoConfig(depth_threshold=1e-6, max_steps=40)
     result = Servo(world.arm, world.sensor, world.layout, config).run(goal, J)
     assert not result.success
@@ -539,3 +534,81 @@ def test_servo_config_bounds():
         ServoConfig(unknown=1)
     defaults = ServoConfig()
     assert defaults.alpha == 0.5 and defaults.epsilon == 0.01
+
+
+# ---------------------------------------------------------------- one loop: explore, stop, end
+
+
+def test_run_explores_first_when_no_jacobian_is_given():
+    """``Servo.run(goal)`` explores (central differences, as explore_jacobian on a twin world)
+    and then servos; the exploratory estimate is in the result."""
+    world, twin = _world(seed=5), _world(seed=5)
+    expected = explore_jacobian(twin.arm, twin.sensor, JacobianConfig(delta=DELTA))
+    goal = world.sample_target(np.random.default_rng(1))[1]
+    servo = Servo(world.arm, world.sensor, world.layout, exploration=JacobianConfig(delta=DELTA))
+    result = servo.run(goal)
+    np.testing.assert_allclose(result.initial_jacobian, expected)
+    assert result.outcome is Outcome.REACHED and result.success
+
+
+def test_forward_differences_use_one_motion_per_joint():
+    world = _world(noise=0.0)
+    arm = RecordingArm(world.arm)
+    q0, y0 = world.arm.joint_positions(), world.sensor.measure()
+    J = explore_jacobian(arm, world.sensor, JacobianConfig(delta=DELTA, order="forward"))
+    assert len(arm.targets) == 2 * len(q0)  # +delta and back, per joint
+    for j in range(len(q0)):
+        q = q0.copy()
+        q[j] += DELTA
+        expected = (world.sensor.true_features(q) - y0) / DELTA
+        np.testing.assert_allclose(J[:, j], expected, atol=1e-9)
+
+
+def test_a_degenerate_jacobian_ends_the_run_with_its_outcome():
+    sc = dataclasses.replace(scene("3dof"), start=(0.0,) * 7, marker=(0.0, 0.0, 0.15))
+    world = _world(sc=sc)
+    goal = world.sensor.true_features(world.arm.joint_positions()) + 20.0
+    result = Servo(world.arm, world.sensor, world.layout).run(goal)
+    assert result.outcome is Outcome.DEGENERATE_JACOBIAN and "J1" in result.reason
+    assert result.steps == 0 and not result.success
+
+
+class StopAt:
+    """Requests a stop once step ``step`` is recorded (as the GUI's stop key would)."""
+
+    def __init__(self, stop: StopSignal, step: int):
+        self.stop, self.step = stop, step
+
+    def on_step(self, record: StepRecord) -> None:
+        if record.step == self.step:
+            self.stop.request("user pressed s")
+
+
+@pytest.mark.parametrize("mode", ["velocity", "position"])
+def test_a_stop_request_ends_the_run_at_the_next_check_with_the_arm_stopped(mode: str):
+    world = _world()
+    goal = world.sample_target(np.random.default_rng(2))[1]
+    stop = StopSignal()
+    servo = Servo(
+        world.arm,
+        world.sensor,
+        world.layout,
+        ServoConfig(mode=mode),
+        [StopAt(stop, 2)],
+        stop=stop,
+    )
+    result = servo.run(goal)
+    assert result.outcome is Outcome.STOPPED and result.reason == "stopped: user pressed s"
+    assert result.steps == 2
+    world.clock.sleep(0.5)
+    np.testing.assert_allclose(world.arm.joint_velocities(), 0.0, atol=1e-9)
+
+
+def test_a_stop_requested_during_exploration_moves_nothing_more():
+    world = _world()
+    arm = RecordingArm(world.arm)
+    stop = StopSignal()
+    stop.request("shutdown")
+    goal = world.sensor.true_features(world.arm.joint_positions()) + 20.0
+    result = Servo(arm, world.sensor, world.layout, stop=stop).run(goal)
+    assert result.outcome is Outcome.STOPPED and arm.targets == []

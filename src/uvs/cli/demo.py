@@ -39,11 +39,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     add_field(parser, "--seed", "seed", type=int)
-    add_field(parser, "--world", "world", choices=("mujoco", "geometric", "ros"))
+    add_field(parser, "--world", "world")
     add_field(parser, "--scene", "scene")
-    add_field(parser, "--robot", "arm.robot", choices=("wam7", "wam4"))
+    add_field(parser, "--robot", "arm.robot")
     joints_flag(parser)
-    add_field(parser, "--cameras", "cameras.count", type=int, choices=(1, 2))
+    add_field(parser, "--cameras", "cameras.count", type=int)
     add_field(parser, "--depth", "cameras.depth", action=argparse.BooleanOptionalAction)
     add_field(parser, "--tracker", "tracker.name")
     add_field(parser, "--target", "target", type=float, nargs="+", metavar="Y")

@@ -5,7 +5,7 @@ reaches every field."""
 from __future__ import annotations
 
 import argparse
-from typing import Any
+from typing import Any, Literal, get_args, get_origin
 
 from pydantic import BaseModel
 
@@ -24,11 +24,17 @@ def model_field(path: str) -> Any:
 
 
 def add_field(parser: argparse._ActionsContainer, flag: str, path: str, **kwargs: Any) -> None:
-    """``flag`` sets the configuration field ``path``; its help shows the model's default."""
+    """``flag`` sets the configuration field ``path``; its help shows the model's default and
+    choices. The model validates the value (every bad field reported at once)."""
     info = model_field(path)
     default = info.default
     shown = kwargs.pop("default_text", None) or ("none" if default is None else f"{default}")
     text = kwargs.pop("help", None) or info.description or path.split(".")[-1]
+    options = _choices(info.annotation)
+    if options and "action" not in kwargs:
+        text += f"; one of {', '.join(map(str, options))}"
+    if "action" not in kwargs or kwargs["action"] == "append":
+        kwargs.setdefault("metavar", path.split(".")[-1].upper())
     parser.add_argument(
         flag,
         dest=FIELD + path,
@@ -36,6 +42,16 @@ def add_field(parser: argparse._ActionsContainer, flag: str, path: str, **kwargs
         help=f"{text} (default: {shown}; --set {path}=...)",
         **kwargs,
     )
+
+
+def _choices(annotation: Any) -> tuple[Any, ...]:
+    """The values of a Literal (or Optional Literal) annotation, else ()."""
+    if get_origin(annotation) is Literal:
+        return get_args(annotation)
+    for arg in get_args(annotation):
+        if get_origin(arg) is Literal:
+            return get_args(arg)
+    return ()
 
 
 def add_set(parser: argparse.ArgumentParser) -> None:
@@ -53,9 +69,9 @@ def add_set(parser: argparse.ArgumentParser) -> None:
 def add_servo_fields(parser: argparse.ArgumentParser) -> None:
     """The servo's most used choices (every other one through ``--set servo.KEY=VALUE``)."""
     g = parser.add_argument_group("servo")
-    add_field(g, "--mode", "servo.mode", choices=("position", "velocity"))
-    add_field(g, "--solver", "servo.solver", choices=("pinv", "qr", "svd", "dls"))
-    add_field(g, "--trajectory", "servo.trajectory", choices=("line", "bezier"))
+    add_field(g, "--mode", "servo.mode")
+    add_field(g, "--solver", "servo.solver")
+    add_field(g, "--trajectory", "servo.trajectory")
     add_field(g, "--waypoints", "servo.waypoints", type=int)
     add_field(g, "--alpha", "servo.alpha", type=float)
     add_field(g, "--step-duration", "servo.step_duration", type=float)

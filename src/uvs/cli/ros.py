@@ -76,7 +76,7 @@ def _register_servo(nodes: argparse._SubParsersAction) -> None:
         help="pick the region (p: a point, c: 4 corners) and the target in a window, then watch "
         "the run there (space pause, s stop, q quit)",
     )
-    add_field(servo, "--robot", "arm.robot", choices=sorted(ROBOTS))
+    add_field(servo, "--robot", "arm.robot")
     joints_flag(servo)
     add_field(servo, "--namespace", "ros.wam_namespace")
     add_field(servo, "--camera-namespace", "ros.camera_namespace")

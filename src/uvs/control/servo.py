@@ -145,6 +145,8 @@ class Servo:
         request; the arm is stopped in every case.
         """
         J0 = jacobian
+        if not hasattr(goal, "measure"):
+            goal = self._goal(goal)  # a bad goal fails before anything moves
         try:
             if J0 is None and self.jacobian_model is None:
                 J0 = explore_jacobian(self.arm, self.source, self.exploration, self.stop)

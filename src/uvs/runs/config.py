@@ -137,7 +137,9 @@ class RunConfig(_Strict):
             if self.gui and self.ros.region is not None:
                 raise ValueError("world ros: no --region/--target with --gui (ros.region, target)")
             if (self.ros.region is None) != (self.target is None):
-                raise ValueError("world ros: --region and --target together (ros.region, target)")
+                raise ValueError(
+                    "world ros: ros.region and target together (--region and --target)"
+                )
             if self.ros.real and not self.gui and self.ros.region is None:
                 raise ValueError("world ros, real: --region and --target (or --gui) with --real")
         return self
