@@ -6,9 +6,9 @@ import os
 import subprocess
 import sys
 
-import pytest
+from conftest import require
 
-pytest.importorskip("mujoco")
+require("mujoco")
 
 # Renders one frame through uvs and prints a digest of it; {first} runs before anything of uvs.
 SCRIPT = """
