@@ -69,6 +69,8 @@ ensure_venv() {  # ensure_venv PROFILE
         # torch first, as the CPU build: the extra's range alone would pick a multi-GB CUDA build
         pip_install torch==2.13.0
     fi
+    # the distribution was called "uvs" before it became uvs-servo: drop that one from old venvs
+    "$VENV/bin/python" -m pip uninstall -q -y uvs 2>/dev/null || true
     pip_install -e ".[${EXTRAS[$profile]}]"
     # Both OpenCV wheels (base: headless; gui extra: Qt) fill the same cv2 folder: reinstall the
     # GUI one last so its files are the ones in place.
