@@ -18,7 +18,6 @@ from uvs.control.jacobian import explore_jacobian
 from uvs.control.records import StepRecord
 from uvs.control.servo import Servo, ServoConfig
 from uvs.control.stop import StopSignal
-from uvs.control.trajectory import waypoints
 from uvs.features.layout import FeatureLayout
 from uvs.interface.gui import PANEL_HEIGHT, QuitRequested, TaskGUI, corners_problem
 from uvs.interface.overlay import (
@@ -29,6 +28,7 @@ from uvs.interface.overlay import (
     view_from,
     waypoint_colors,
 )
+from uvs.interface.video import VideoRecorder
 from uvs.protocols import Frame, TrackState
 from uvs.sim.mujoco._gl import render_problem
 from uvs.sim.mujoco.world import MujocoWorld
@@ -526,8 +526,9 @@ class PrivilegedView:
 @pytest.mark.slow
 @needs_x
 @needs_render
-def test_pick_then_run_to_the_target_under_the_gui(x_env):
-    """The user clicks the tool and a target; the servo (privileged point) runs under the GUI."""
+def test_pick_then_run_to_the_target_under_the_gui(x_env, tmp_path):
+    """The user clicks the tool and a target; the servo (privileged point) runs under the GUI,
+    which the run video shows every tracked frame it writes."""
     w = MujocoWorld.build(scene("3dof"), cameras=1, depth=True, hand="box")
     q_goal, _ = w.sample_target(np.random.default_rng(3))
     tool, goal = marker_uv(w), w.sensor.true_features(q_goal)
@@ -550,17 +551,19 @@ def test_pick_then_run_to_the_target_under_the_gui(x_env):
         J0 = explore_jacobian(w.arm, w.sensor)
         config = ServoConfig(trajectory="line", waypoints=8, max_steps=60)
         target = np.append(selection.target, goal[2])  # the picked pixel at the goal's depth
-        path = waypoints(config.trajectory, w.sensor.measure(), target, config.waypoints)
-        seen = PrivilegedView(w, camera, gui.watch(layout, path))
+        video = VideoRecorder(tmp_path / "run.mp4", layout, gui=gui)
+        seen = PrivilegedView(w, camera, video)
         w.clock.subscribe(seen.poll)
-        result = Servo(w.arm, w.sensor, layout, config, observers=[gui]).run(target, J0)
+        result = Servo(w.arm, w.sensor, layout, config, observers=[gui, video]).run(target, J0)
+        video.close()
     finally:
         gui.close()
         w.close()
     np.testing.assert_allclose(selection.region[0], tool, atol=2)
     assert result.reason == "reached", result
     assert gui.record is not None and gui.record.step == result.steps
-    assert seen.shown > 0 and not gui.stop.requested
+    assert video.waypoints is not None and video.frames_written == seen.shown > 0
+    assert not gui.stop.requested
 
 
 @needs_x
@@ -573,12 +576,11 @@ def test_uvs_demo_gui_end_to_end(xvfb_display, tmp_path):
     import sys
     from pathlib import Path
 
-    from uvs.experiments.vision import VisionSpec, auto_selection, vision_world
     from uvs.interface.overlay import TARGET_COLOR
+    from uvs.runs.build import demo_world
 
-    world = vision_world(VisionSpec(depth=False), 0)
-    selection, _ = auto_selection(world, 0)
-    corners, goal = selection.regions[0], selection.goal
+    world, task = demo_world(0)  # the pick an automatic user makes: the cube face and a goal
+    corners, goal = task.regions[0], task.goal[:2]  # run without depth: the goal pixel only
     world.close()
     env = {**__import__("os").environ, "DISPLAY": xvfb_display, "QT_QPA_PLATFORM": "xcb"}
     uvs = Path(sys.executable).with_name("uvs")
@@ -591,7 +593,7 @@ def test_uvs_demo_gui_end_to_end(xvfb_display, tmp_path):
         stderr=subprocess.STDOUT,
         text=True,
     )
-    x = Xdo(xvfb_display, "uvs demo: camera center")
+    x = Xdo(xvfb_display, ": camera center")  # the pick window of camera center
     try:
         x.id  # noqa: B018 (waits until the window is mapped)
         time.sleep(1.0)

@@ -10,7 +10,7 @@ overlay and reads the keys. It steers only through its :class:`~uvs.control.stop
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import cv2
@@ -18,16 +18,13 @@ import numpy as np
 
 from uvs.control.records import StepRecord
 from uvs.control.stop import StopSignal
-from uvs.features.layout import FeatureLayout
 from uvs.interface.overlay import (
-    CONDITION_LIMIT,
     OverlayView,
     draw_banner,
     draw_overlay,
     draw_text_block,
-    view_from,
 )
-from uvs.protocols import Arm, Camera, Frame, TrackState
+from uvs.protocols import Arm, Camera, Frame
 from uvs.tracking.regions import point_problem, quad_problem, region_center
 
 PANEL_HEIGHT = 100  # px of help text below the image (clicks there are outside the image)
@@ -293,24 +290,7 @@ class TaskGUI:
             self.paused = False
             if key == "closed":
                 self._opened = False  # the user closed it: do not show it again
-        elif key == "space":
+        elif key == "space" and not self.stop.requested:  # a stopping run does not pause
             self.paused = not self.paused
             if self.paused and self.arm is not None:
                 self.arm.stop()
-
-    def watch(
-        self,
-        layout: FeatureLayout,
-        waypoints: np.ndarray,
-        camera: int = 0,
-        condition_limit: float = CONDITION_LIMIT,
-    ) -> Callable[[int, Frame, TrackState], None]:
-        """A frame listener (``TrackedFeatures.subscribe``) showing each tracked frame of
-        ``camera`` with the overlay; ``waypoints`` is the servo's (N, layout.size) path."""
-
-        def show(index: int, frame: Frame, state: TrackState) -> None:
-            if index == camera:
-                view = view_from(self.record, layout, camera, state, waypoints, condition_limit)
-                self.on_frame(frame, view)
-
-        return show
