@@ -24,9 +24,10 @@ from pathlib import Path
 import numpy as np
 
 from uvs.control.records import StepRecord
-from uvs.control.servo import ServoConfig
 from uvs.ros.env import import_ros
 from uvs.ros.launch import RosSystem, free_port
+from uvs.runs.build import build
+from uvs.runs.config import RunConfig
 
 
 class TopicStats:
@@ -66,43 +67,13 @@ class StepTimer:
         return float(np.median(overhead)), float(np.median(self.ages))
 
 
-def servo_over_ros(config: ServoConfig) -> tuple[StepTimer, str]:
-    from uvs.robots import wam7
-    from uvs.ros.uvs_node import UvsSettings, connect
-
-    rospy = import_ros("rospy")
-    session = connect(UvsSettings(wam7(), servo=config))
-    tracked = session.features.tracked
-    timer = StepTimer(
-        config.step_duration, lambda: rospy.Time.now().to_sec() - tracked.frames[0].stamp
-    )
-    try:
-        result = session.run([timer])
-    finally:
-        session.close()
-    return timer, result.reason
-
-
-def servo_in_process(config: ServoConfig, seed: int) -> tuple[StepTimer, str]:
-    from uvs.experiments.vision import VisionSpec, build_vision_run
-    from uvs.sim.mujoco.world import MujocoWorld
-    from uvs.sim.scenes import scene
-
-    spec = VisionSpec(tracker="esm", servo=config)
-    world = MujocoWorld.build(  # vision_world's, paced to wall time
-        scene(spec.scene),
-        cameras=1,
-        depth=True,
-        hand="box",
-        pixel_noise=spec.pixel_noise,
-        rng=np.random.default_rng([seed, 1]),
-        realtime=True,
-    )
-    run = build_vision_run(spec, seed, world)
-    timer = StepTimer(config.step_duration, lambda: world.clock.now() - run.source.frames[0].stamp)
-    result = run.run(config, [timer])
-    world.close()
-    return timer, result.reason
+def _timed(config: RunConfig) -> tuple[StepTimer, str]:
+    """Build and execute ``config``, timing each step against the age of the tracked frame."""
+    with build(config) as run:
+        now = import_ros("rospy").Time.now().to_sec if config.world == "ros" else run.clock.now
+        timer = StepTimer(config.servo.step_duration, lambda: now() - run.tracked.latest()[0].stamp)
+        result = run.execute([timer])
+    return timer, result.servo.reason
 
 
 def main() -> None:
@@ -132,14 +103,15 @@ def main() -> None:
         time.sleep(args.seconds)
         for name, stat in stats.items():
             print(stat.row(name), flush=True)
-        config = ServoConfig()
-        ros, ros_reason = servo_over_ros(config)
-    local, local_reason = servo_in_process(config, args.seed)
+        ros, ros_reason = _timed(RunConfig(world="ros", seed=args.seed))
+    # the same run in process, the simulation paced to wall time
+    local, local_reason = _timed(RunConfig(seed=args.seed, realtime=True))
     (ros_over, ros_age), (loc_over, loc_age) = ros.medians(), local.medians()
     print(f"servo over ROS:   {len(ros.ends)} steps ({ros_reason})")
     print(f"servo in-process: {len(local.ends)} steps ({local_reason})")
     print(  # a difference: the in-process overhead can be ~0, where a ratio means nothing
-        f"step overhead beyond T={config.step_duration} s: ROS {ros_over * 1e3:6.1f} ms, "
+        f"step overhead beyond T={RunConfig().servo.step_duration} s: "
+        f"ROS {ros_over * 1e3:6.1f} ms, "
         f"in-process {loc_over * 1e3:6.1f} ms, ROS costs {(ros_over - loc_over) * 1e3:+.1f} ms"
     )
     print(

@@ -13,15 +13,15 @@ import time
 
 import numpy as np
 
-from uvs.control.jacobian import explore_jacobian
-from uvs.control.servo import Servo
-from uvs.experiments.episode import EpisodeSpec, goal_for
+from uvs.clock import SENSING
+from uvs.runs.build import build, build_world
+from uvs.runs.config import MARKER, RunConfig
 from uvs.sim.mujoco.world import MujocoWorld
 from uvs.sim.scenes import scene
 
 
 def physics(seconds: float) -> None:
-    import mujoco  # after uvs.sim.mujoco chose the GL backend
+    from uvs.sim.mujoco import mujoco
 
     world = MujocoWorld.build(scene("7dof"))
     model, data = world.arm.model, world.arm.data
@@ -41,7 +41,7 @@ def physics(seconds: float) -> None:
 
 
 def frames(n: int) -> None:
-    import mujoco
+    from uvs.sim.mujoco import mujoco
 
     world = MujocoWorld.build(scene("3dof"), depth=True)
     camera = world.camera("left")
@@ -71,19 +71,23 @@ def frames(n: int) -> None:
 
 
 def episode(seed: int) -> None:
-    spec = EpisodeSpec(world_name="mujoco", depth=True)
+    config = RunConfig(
+        world="mujoco",
+        scene="3dof",
+        seed=seed,
+        tracker={"name": MARKER},
+        cameras={"count": 2, "depth": True},
+    )
     for rendered in (False, True):
-        world = spec.world(seed)
-        goal = goal_for(world, seed)
+        world = build_world(config)
         if rendered:
             cameras = [world.camera(name) for name in ("left", "right")]
-            world.clock.subscribe(lambda dt, cams=cameras: [c.read() for c in cams])
+            world.clock.subscribe(lambda dt, cams=cameras: [c.read() for c in cams], SENSING)
         start = time.perf_counter()
-        J0 = explore_jacobian(world.arm, world.sensor, spec.delta)
-        result = Servo(world.arm, world.sensor, world.layout, spec.servo).run(goal, J0)
+        with build(config, world) as run:
+            result = run.execute().servo
         wall = time.perf_counter() - start
         sim = world.clock.now()
-        world.close()
         label = "2 RGB-D cameras at 30 Hz" if rendered else "no rendering (baseline)"
         print(
             f"  {label:<25} {sim:5.1f} s simulated in {wall:5.1f} s: real-time factor "

@@ -14,8 +14,8 @@ import time
 import numpy as np
 from tqdm import tqdm
 
-from uvs.control.servo import ServoConfig
-from uvs.experiments.vision import VisionSpec, build_vision_run
+from uvs.runs.build import build
+from uvs.runs.config import RunConfig
 
 
 def main() -> None:
@@ -31,11 +31,11 @@ def main() -> None:
     for tracker in args.trackers:
         rows, start = [], time.perf_counter()
         for seed in tqdm(range(args.seed, args.seed + args.episodes), desc=tracker, leave=False):
-            run = build_vision_run(VisionSpec(tracker=tracker), seed)
-            result = run.run(ServoConfig())
-            true_px, _ = run.true_errors()
-            rows.append((result.success, true_px, result.steps, result.reason, seed))
-            run.world.close()
+            # the demo's run (ESM's region inset default) with this source and seed
+            with build(RunConfig(seed=seed, tracker={"name": tracker})) as run:
+                result = run.execute()
+            true_px, _ = result.true_errors
+            rows.append((result.success, true_px, result.servo.steps, result.servo.reason, seed))
         reached = np.array([r[0] for r in rows])
         true_px = np.array([r[1] for r in rows])
         ok = reached & (true_px <= 2.0)

@@ -27,9 +27,9 @@ def add_field(parser: argparse._ActionsContainer, flag: str, path: str, **kwargs
     """``flag`` sets the configuration field ``path``; its help shows the model's default and
     choices. The model validates the value (every bad field reported at once)."""
     info = model_field(path)
-    default = info.default
-    shown = kwargs.pop("default_text", None) or ("none" if default is None else f"{default}")
     text = kwargs.pop("help", None) or info.description or path.split(".")[-1]
+    text, _, implied = text.partition("; default: ")  # e.g. "...; default: the scene's"
+    shown = kwargs.pop("default_text", None) or implied or _shown(info.default)
     options = _choices(info.annotation)
     if options and "action" not in kwargs:
         text += f"; one of {', '.join(map(str, options))}"
@@ -42,6 +42,10 @@ def add_field(parser: argparse._ActionsContainer, flag: str, path: str, **kwargs
         help=f"{text} (default: {shown}; --set {path}=...)",
         **kwargs,
     )
+
+
+def _shown(default: Any) -> str:
+    return "none" if default is None else str(default)
 
 
 def _choices(annotation: Any) -> tuple[Any, ...]:

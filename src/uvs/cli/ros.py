@@ -102,8 +102,6 @@ def run_sim_wam(args: argparse.Namespace) -> int:
     from uvs.ros.env import check_master, import_ros
     from uvs.ros.sim_wam_node import SimWamNode, simulated_wam
 
-    if args.physics == "mujoco" and args.robot != "wam7":
-        raise ParameterError("robot", args.robot, "wam7 with --physics mujoco")
     if not 0 < args.camera_rate <= 90:
         raise ParameterError("camera-rate", args.camera_rate, "0 < rate <= 90 frames per second")
     check_master()
@@ -118,7 +116,7 @@ def run_sim_wam(args: argparse.Namespace) -> int:
         from uvs.ros.sim_mujoco import MujocoWamNode, mujoco_wam
         from uvs.runs.build import demo_world
 
-        sim = mujoco_wam(*demo_world(args.seed))
+        sim = mujoco_wam(*demo_world(args.seed, args.robot))
         node = MujocoWamNode(sim, args.namespace, args.camera_namespace, args.camera_rate)
         camera = f"; camera on {args.camera_namespace} at {args.camera_rate:g} Hz"
     print(f"uvs ros sim-wam: {robot.name} ({args.physics}) on {args.namespace}{camera}", flush=True)

@@ -66,11 +66,12 @@ def parse_region(args: argparse.Namespace) -> np.ndarray:
 def open_source(source: str):
     """Frames from ``webcam:N``, an image folder or a video file."""
     if source.startswith("webcam:"):
-        device = source.split(":", 1)[1]
-        if not device.isdigit():
+        index = source.split(":", 1)[1]
+        if not index.isdigit():
             raise ParameterError("source", source, "webcam:N with N a device index")
+        device = int(index)
         try:
-            return Webcam(int(device)).frames()
+            return Webcam(device).frames()
         except HardwareUnavailable as exc:
             raise ParameterError(
                 "webcam", device, f"the index of a connected camera ({exc})"

@@ -36,14 +36,20 @@ class ServoConfig(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
-    mode: Literal["position", "velocity"] = "velocity"
-    solver: Literal["pinv", "qr", "svd", "dls"] = "svd"
+    mode: Literal["position", "velocity"] = Field(
+        "velocity", description="position: move_to per sub-reach; velocity: dq/T for T s"
+    )
+    solver: Literal["pinv", "qr", "svd", "dls"] = Field(
+        "svd", description="how J dq = e is solved (dls: damped least squares)"
+    )
     rcond: float = Field(0.01, gt=0, lt=1, description="singular-value cut-off (pinv, qr, svd)")
     damping: PositiveFloat = Field(20.0, description="dls damping (px per rad)")
     depth_weight: PositiveFloat = Field(
         500.0, description="px per metre: weight of depth rows against pixel rows in the solve"
     )
-    trajectory: Literal["line", "bezier"] = "bezier"
+    trajectory: Literal["line", "bezier"] = Field(
+        "bezier", description="waypoints on a straight line or a cubic Bezier curve"
+    )
     waypoints: int = Field(15, ge=2, le=1000, description="number of waypoints incl. the start")
     bezier_turn: float = Field(0.3, ge=0, le=10, description="how strongly the curve turns")
     bezier_uniformity: float = Field(0.5, ge=0, le=1, description="1 even speed, 0 slow ends")

@@ -95,7 +95,7 @@ class SimRealSense:
         return not self._thread.is_alive()
 
     def _run(self) -> None:
-        import mujoco  # after uvs.sim.mujoco, which picks the OpenGL backend
+        from uvs.sim.mujoco import mujoco
 
         world, source = self.world, self.world.arm.data
         k = world.pinholes[self.camera].intrinsics

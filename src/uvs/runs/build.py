@@ -147,6 +147,7 @@ def build_world(config: RunConfig) -> SimWorld:
         rng=rng,
         # the scene's marker ball is only projected; a tracker needs the textured cube
         hand="ball" if config.tracker.name == MARKER else "box",
+        realtime=config.realtime,
     )
 
 
@@ -201,9 +202,10 @@ def auto_task(world: Any, seed: int) -> tuple[Task, np.ndarray]:
     return Task([p.corners for p in picks], truth.true_features(q_goal)), tool_point
 
 
-def demo_world(seed: int = 0) -> tuple[Any, Task]:
-    """The demo's MuJoCo world of episode ``seed`` and the pick a user would make in it."""
-    world = build_world(RunConfig(seed=seed))
+def demo_world(seed: int = 0, robot: str = "wam7") -> tuple[Any, Task]:
+    """The demo's MuJoCo world of episode ``seed`` (on ``robot``) and the pick a user would
+    make in it."""
+    world = build_world(RunConfig(seed=seed, arm={"robot": robot}))
     return world, auto_task(world, seed)[0]
 
 
@@ -311,6 +313,7 @@ def _ros(config: RunConfig, task: Task | None) -> Run:
         f"{config.arm.robot} joints {config.active_joints} on {config.ros.wam_namespace}, "
         f"camera {config.ros.camera_namespace}, tracker {config.tracker.name}",
         target=session.target,
+        tracked=session.features.tracked,
         observers=[] if session.view is None else [session.view],
         faults=session.faults,
         closers=[session.close],

@@ -37,11 +37,13 @@ class _Strict(BaseModel):
 class ArmConfig(_Strict):
     robot: Literal[tuple(ROBOTS)] = Field("wam7", description="the robot")  # type: ignore[valid-type]
     active_joints: list[int] | None = Field(
-        None, min_length=1, description="joint numbers from 1 (default: the scene's)"
+        None, min_length=1, description="joint numbers from 1; default: the scene's"
     )
-    start: list[float] | None = Field(None, description="full joint vector (rad); default scene's")
+    start: list[float] | None = Field(
+        None, description="full joint vector (rad); default: the scene's"
+    )
     target_spread: float | None = Field(
-        None, gt=0, le=2, description="random targets: start +- rad per joint (default: scene's)"
+        None, gt=0, le=2, description="random targets: start +- rad per joint; default: the scene's"
     )
 
     @field_validator("active_joints")
@@ -54,9 +56,9 @@ class ArmConfig(_Strict):
 
 class CameraConfig(_Strict):
     count: Literal[1, 2] | None = Field(
-        None, description="cameras: 1, or 2 side by side (default: 1, 2 on the geometric world)"
+        None, description="1 camera, or 2 side by side; default: 1 (2 on the geometric world)"
     )
-    depth: bool | None = Field(None, description="depth features (default: with one camera)")
+    depth: bool | None = Field(None, description="depth features; default: with one camera")
     pixel_noise: float = Field(0.5, ge=0, le=20, description="privileged/geometric source (px)")
     depth_noise: float = Field(0.001, ge=0, le=0.1, description="geometric depth noise (m)")
     latency: float = Field(0.0, ge=0, le=1, description="geometric sensor latency (s)")
@@ -106,13 +108,14 @@ class RosConfig(_Strict):
 class RunConfig(_Strict):
     """Everything one servo run needs."""
 
-    world: Literal[WORLDS] = Field("mujoco", description="mujoco, geometric or ros")  # type: ignore[valid-type]
+    world: Literal[WORLDS] = Field("mujoco", description="the world: simulated or over ROS")  # type: ignore[valid-type]
     scene: Literal[tuple(SCENES)] = Field("3dof-near", description="the servo scene")  # type: ignore[valid-type]
     seed: int = Field(0, description="same seed, same run")
     target: list[float] | None = Field(
         None, description="goal features (u v [z] per camera); default: a random reachable one"
     )
     gui: bool = Field(False, description="pick the region and target in a window")
+    realtime: bool = Field(False, description="pace the MuJoCo simulation to the wall clock")
     arm: ArmConfig = ArmConfig()
     cameras: CameraConfig = CameraConfig()
     tracker: TrackerConfig = TrackerConfig()

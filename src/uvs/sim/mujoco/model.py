@@ -14,12 +14,12 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import cv2
-import mujoco
 import numpy as np
 
 from uvs.errors import ParameterError, choice
 from uvs.geometry import PinholeCamera, rot_x, rot_z
 from uvs.robots import RobotDescription
+from uvs.sim.mujoco import mujoco
 
 TIMESTEP = 0.002  # physics step = libbarrett's control period (500 Hz)
 HANDS = ("ball", "box")
