@@ -9,7 +9,8 @@ import pytest
 from conftest import needs
 
 from uvs.clock import SENSING
-from uvs.control.servo import Outcome, Servo, ServoConfig
+from uvs.control.records import Outcome
+from uvs.control.servo import Servo, ServoConfig
 from uvs.features.depth import region_depth
 from uvs.features.task import Task
 from uvs.features.tracked import CameraFeed, TrackedFeatures

@@ -9,9 +9,9 @@ import pydantic
 import pytest
 
 from uvs.control.jacobian import DegenerateJacobianError, JacobianConfig, explore_jacobian
-from uvs.control.records import StepRecord
+from uvs.control.records import Outcome, StepRecord
 from uvs.control.safety import clip_velocity, limit_step
-from uvs.control.servo import Outcome, Servo, ServoConfig
+from uvs.control.servo import Servo, ServoConfig
 from uvs.control.stop import StopSignal
 from uvs.errors import ConfigError, ParameterError, validated
 from uvs.protocols import FeatureLost, JointLimits

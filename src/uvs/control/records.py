@@ -1,7 +1,8 @@
-"""The structured record of one servo step, handed to every observer."""
+"""The records the servo hands out: one per step (to every observer) and one at the end."""
 
 from __future__ import annotations
 
+import enum
 from dataclasses import asdict, dataclass
 from typing import Any, Protocol
 
@@ -54,3 +55,39 @@ class StepLog(Observer):
 
     def on_step(self, record: StepRecord) -> None:
         self.records.append(record)
+
+
+class Outcome(enum.Enum):
+    """How a run ended."""
+
+    REACHED = "reached"
+    STEP_BUDGET = "step budget"
+    DIVERGED = "diverged"
+    FEATURES_LOST = "features lost"
+    STOPPED = "stopped"
+    DEGENERATE_JACOBIAN = "degenerate Jacobian"
+    FAULT = "fault"  # the arm or a data stream failed (e.g. stale joint states)
+
+
+@dataclass(frozen=True)
+class ServoResult:
+    """How a servo run ended: ``outcome`` and, for the reason, what happened (``detail``)."""
+
+    outcome: Outcome
+    detail: str
+    steps: int
+    final_image_error: float
+    final_depth_error: float | None
+    jacobian: np.ndarray
+    waypoints: np.ndarray
+    start: np.ndarray
+    goal: np.ndarray  # at the end (a goal source's last measure)
+    initial_jacobian: np.ndarray | None = None  # the exploratory estimate (None with a model)
+
+    @property
+    def success(self) -> bool:
+        return self.outcome is Outcome.REACHED
+
+    @property
+    def reason(self) -> str:
+        return self.outcome.value + (f": {self.detail}" if self.detail else "")

@@ -4,14 +4,15 @@ J dq = e, execute, Broyden update, convergence steps.
 Position mode sends one ``move_to(q + dq)`` per sub-reach; velocity mode commands ``dq / T`` for
 ``T`` seconds (norm-clipped) and goes straight on to the next command (seed 2.3). A run ends with
 an :class:`Outcome` and its reason, the arm stopped, whatever happened.
+
+Long because the loop, its step and the helpers only they use (goal checks, row weights, the
+Bezier's up direction, interruptible waits) are one algorithm sharing the loop's state.
 """
 
 from __future__ import annotations
 
-import enum
 import logging
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
@@ -19,7 +20,7 @@ from pydantic import BaseModel, ConfigDict, Field, PositiveFloat, PositiveInt
 
 from uvs.control.broyden import broyden_update
 from uvs.control.jacobian import DegenerateJacobianError, JacobianConfig, explore_jacobian
-from uvs.control.records import Observer, StepRecord
+from uvs.control.records import Observer, Outcome, ServoResult, StepRecord
 from uvs.control.safety import clip_norm, clip_velocity, limit_step
 from uvs.control.solvers import solve
 from uvs.control.stop import StopRequested, StopSignal
@@ -65,42 +66,6 @@ class ServoConfig(BaseModel):
     depth_threshold: PositiveFloat = Field(0.005, description="depth error for success (m)")
     max_steps: PositiveInt = 100
     divergence_steps: PositiveInt = Field(6, description="stop after error grows this many steps")
-
-
-class Outcome(enum.Enum):
-    """How a run ended."""
-
-    REACHED = "reached"
-    STEP_BUDGET = "step budget"
-    DIVERGED = "diverged"
-    FEATURES_LOST = "features lost"
-    STOPPED = "stopped"
-    DEGENERATE_JACOBIAN = "degenerate Jacobian"
-    FAULT = "fault"  # the arm or a data stream failed (e.g. stale joint states)
-
-
-@dataclass(frozen=True)
-class ServoResult:
-    """How a servo run ended: ``outcome`` and, for the reason, what happened (``detail``)."""
-
-    outcome: Outcome
-    detail: str
-    steps: int
-    final_image_error: float
-    final_depth_error: float | None
-    jacobian: np.ndarray
-    waypoints: np.ndarray
-    start: np.ndarray
-    goal: np.ndarray  # at the end (a goal source's last measure)
-    initial_jacobian: np.ndarray | None = None  # the exploratory estimate (None with a model)
-
-    @property
-    def success(self) -> bool:
-        return self.outcome is Outcome.REACHED
-
-    @property
-    def reason(self) -> str:
-        return self.outcome.value + (f": {self.detail}" if self.detail else "")
 
 
 JacobianModel = Callable[[np.ndarray], np.ndarray]

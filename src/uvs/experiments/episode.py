@@ -10,8 +10,9 @@ import numpy as np
 
 from uvs.control.records import Observer, StepLog
 from uvs.errors import validated
-from uvs.runs.build import RunResult, build
+from uvs.runs.build import build
 from uvs.runs.config import RunConfig, merge
+from uvs.runs.run import RunResult
 
 WORLDS = ("geometric", "mujoco")
 # The experiments' base: the seed's 3-DOF task, its marker seen by two cameras, geometric world.

@@ -12,7 +12,7 @@ from typing import Any
 from uvs.control.records import Observer
 from uvs.interface.recorder import RunRecorder
 from uvs.interface.trace import JointTrace
-from uvs.runs.build import Run, RunResult
+from uvs.runs.run import Run, RunResult
 
 VIDEO, GIF = "run.mp4", "run.gif"
 

@@ -2,6 +2,9 @@
 
 No rendering: the tracked point is the true marker position projected through the cameras, with
 configurable pixel noise, depth noise and latency. The servo loop runs on it unchanged.
+
+Long because the arm, the sensor and the world built from them are one simulator, used and
+tested together.
 """
 
 from __future__ import annotations

@@ -5,6 +5,9 @@ about its z axis; the link's inertia (given in DH frame ``i``) and the visible c
 from ``a``, ``d`` and ``alpha``. A site ``frame{i}`` marks DH frame ``i``, ``tool`` the tool frame
 and ``marker`` the tracked point (the ball's or the box face's centre). Contacts are disabled:
 the table and pipes are scenery, which keeps the physics the arm's own.
+
+Long because the whole scene's MJCF (arm, hand objects, cameras, scenery) is generated here,
+in one place, from the description.
 """
 
 from __future__ import annotations

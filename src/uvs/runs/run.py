@@ -1,0 +1,105 @@
+"""A built run: what it drives and measures, and its one execution (explore, then servo)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from uvs.clock import OBSERVING
+from uvs.control.records import Observer, Outcome, ServoResult
+from uvs.control.servo import Servo
+from uvs.control.stop import StopSignal
+from uvs.features.layout import FeatureLayout
+from uvs.features.tracked import TrackedFeatures
+from uvs.protocols import Arm, Clock, FeatureSource
+from uvs.runs.config import RunConfig
+
+Errors = Callable[[], tuple[float, float | None]]
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """How a run ended; a success also needs no safety-limit violation."""
+
+    servo: ServoResult
+    violations: int
+    clock_time: float  # the arm's clock at the end (simulated seconds in simulation)
+    true_errors: tuple[float, float | None] | None = None  # simulation: the true tracked point
+
+    @property
+    def outcome(self) -> Outcome:
+        return self.servo.outcome
+
+    @property
+    def success(self) -> bool:
+        return self.servo.success and self.violations == 0
+
+
+@dataclass
+class Run:
+    """A built run, ready to :meth:`execute`; :meth:`close` releases its world and streams."""
+
+    config: RunConfig
+    arm: Arm
+    source: FeatureSource
+    layout: FeatureLayout
+    goal: np.ndarray
+    clock: Clock
+    description: str
+    target: FeatureSource | None = None  # a tracked target: the goal follows it
+    tracked: TrackedFeatures | None = None  # frames and track states (the run video)
+    world: Any = None  # the simulated world, when there is one
+    truth: Errors | None = None  # true errors of the tracked point (simulation, automatic pick)
+    gui: Any = None  # the task window (it shows the run)
+    observers: list[Observer] = field(default_factory=list)
+    faults: tuple[type[BaseException], ...] = ()
+    stop: StopSignal = field(default_factory=StopSignal)
+    closers: list[Callable[[], None]] = field(default_factory=list)
+
+    def execute(self, observers: Sequence[Observer] = ()) -> RunResult:
+        """Explore the Jacobian, then servo to the goal; the arm is stopped whatever happens."""
+        cfg = self.config
+        model = None
+        if cfg.jacobian.model_based:
+            model = self.source.true_jacobian  # the simulated world's calibrated baseline
+        servo = Servo(
+            self.arm,
+            self.source,
+            self.layout,
+            cfg.servo,
+            [*observers, *self.observers],
+            model,
+            exploration=cfg.jacobian,
+            stop=self.stop,
+            faults=self.faults,
+        )
+        result = servo.run(self.goal if self.target is None else self.target)
+        return RunResult(
+            result,
+            int(getattr(self.arm, "violations", 0)),
+            self.clock.now(),
+            None if self.truth is None else self.truth(),
+        )
+
+    def on_tick(self, callback: Callable[[float], None]) -> bool:
+        """Call ``callback`` on every tick of a simulated clock, after physics and sensing
+        (False when the clock has no ticks, e.g. wall time)."""
+        subscribe = getattr(self.clock, "subscribe", None)
+        if subscribe is None:
+            return False
+        subscribe(callback, OBSERVING)
+        return True
+
+    def close(self) -> None:
+        for close in reversed(self.closers):
+            close()
+        self.closers.clear()
+
+    def __enter__(self) -> Run:
+        return self
+
+    def __exit__(self, *_exc: object) -> None:
+        self.close()
