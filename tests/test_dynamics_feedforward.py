@@ -9,11 +9,11 @@ require("mujoco")
 
 from uvs.dynamics.excitation import gaussian_setpoints  # noqa: E402
 from uvs.dynamics.feedforward import tracking_error  # noqa: E402
-from uvs.dynamics.models import PhysicsModel  # noqa: E402
 from uvs.dynamics.plant import SimulatedWam  # noqa: E402
 from uvs.dynamics.regressor import nominal_parameters  # noqa: E402
+from uvs.dynamics.torque_models import PhysicsModel  # noqa: E402
 from uvs.robots import wam7  # noqa: E402
-from uvs.sim.mujoco.model import JointDynamics  # noqa: E402
+from uvs.sim.mujoco.mjcf import JointDynamics  # noqa: E402
 
 
 def test_exact_model_feedforward_cuts_tracking_error() -> None:

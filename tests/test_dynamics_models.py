@@ -17,7 +17,7 @@ from uvs.dynamics.regressor import nominal_parameters, rigid_body_regressor  # n
 from uvs.dynamics.samples import Samples  # noqa: E402
 from uvs.errors import ParameterError  # noqa: E402
 from uvs.robots import wam4, wam7  # noqa: E402
-from uvs.sim.mujoco.model import JointDynamics, build_model  # noqa: E402
+from uvs.sim.mujoco.mjcf import JointDynamics, build_model  # noqa: E402
 
 ROBOT = wam7()
 ZERO = (0.0,) * 7

@@ -28,7 +28,7 @@ from uvs.interface.overlay import (
     view_from,
     waypoint_colors,
 )
-from uvs.interface.video import VideoRecorder
+from uvs.interface.run_video import VideoRecorder
 from uvs.protocols import Frame, TrackState
 from uvs.sim.mujoco._gl import render_problem
 from uvs.sim.mujoco.world import MujocoWorld

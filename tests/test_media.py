@@ -14,7 +14,7 @@ from uvs.geometry.camera import Intrinsics
 from uvs.interface.colormap import DEPTH_CMAP, depth_image
 from uvs.interface.media import VideoWriter
 from uvs.interface.overlay import REGION_COLOR
-from uvs.interface.video import VideoRecorder
+from uvs.interface.run_video import VideoRecorder
 from uvs.protocols import Frame, TrackState
 
 W, H = 160, 120

@@ -10,7 +10,7 @@ from conftest import require
 from uvs.errors import ParameterError
 from uvs.robots import RobotDescription, wam4, wam7
 from uvs.sim.mujoco.controller import WamController
-from uvs.sim.mujoco.model import JointDynamics, build_model
+from uvs.sim.mujoco.mjcf import JointDynamics, build_model
 
 mujoco = require("mujoco")
 

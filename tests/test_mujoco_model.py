@@ -8,7 +8,7 @@ from conftest import require
 
 from uvs.errors import ParameterError
 from uvs.robots import wam4, wam7
-from uvs.sim.mujoco.model import JointDynamics, build_model
+from uvs.sim.mujoco.mjcf import JointDynamics, build_model
 
 mujoco = require("mujoco")
 

@@ -13,7 +13,7 @@ from tracking_helpers import SQUARE, moved, picture
 from uvs.cli import track
 from uvs.errors import ParameterError
 from uvs.tracking import make_tracker
-from uvs.tracking.video import track_frames
+from uvs.tracking.streams import track_frames
 
 
 def run_track(*argv: str) -> int:

@@ -11,9 +11,9 @@ from uvs.tracking import DEFAULT_TRACKER, SEARCH_METHODS, RegistrationParams, ma
 from uvs.tracking.am import AMS, ZNCC
 from uvs.tracking.composite import Cascade, Parallel, PatchGrid, Pyramid
 from uvs.tracking.factory import build_search
-from uvs.tracking.model import Model
 from uvs.tracking.particle import ParticleFilter
 from uvs.tracking.parts import AppearanceModel, SearchMethod, StateSpaceModel
+from uvs.tracking.problem import Model
 from uvs.tracking.search import ESM, ForwardAdditive, ForwardCompositional, InverseCompositional
 from uvs.tracking.ssm import HOMOGRAPHY, SSMS
 

@@ -22,7 +22,7 @@ from uvs.tracking import (
     RegistrationParams,
     make_tracker,
 )
-from uvs.tracking.video import folder_frames, track_frames, video_frames
+from uvs.tracking.streams import folder_frames, track_frames, video_frames
 
 
 def register(sub: argparse._SubParsersAction) -> None:

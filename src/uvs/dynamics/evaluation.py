@@ -15,9 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uvs.dynamics.models import TorqueModel
 from uvs.dynamics.registry import make_model
 from uvs.dynamics.samples import Samples
+from uvs.dynamics.torque_models import TorqueModel
 from uvs.errors import ParameterError
 from uvs.robots import RobotDescription
 

@@ -15,9 +15,9 @@ import numpy as np
 
 from uvs.clock import PHYSICS
 from uvs.control.records import StepLog
-from uvs.dynamics.models import TorqueModel
 from uvs.dynamics.plant import DriveTrain, SimulatedWam
 from uvs.dynamics.samples import Samples
+from uvs.dynamics.torque_models import TorqueModel
 from uvs.errors import positive
 from uvs.runs.build import build, build_world
 from uvs.runs.config import MARKER, RunConfig

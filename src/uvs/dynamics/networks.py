@@ -19,8 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from uvs.dynamics.models import PhysicsModel, TorqueModel, parameter_array, strided
 from uvs.dynamics.samples import Samples
+from uvs.dynamics.torque_models import PhysicsModel, TorqueModel, parameter_array, strided
 from uvs.errors import ParameterError, positive
 from uvs.robots import RobotDescription
 

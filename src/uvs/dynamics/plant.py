@@ -1,6 +1,6 @@
 """The simulated WAM as a plant to identify: MuJoCo rigid bodies plus what rigid bodies miss.
 
-On top of the MuJoCo model of :func:`uvs.sim.mujoco.model.build_model` (whose per-joint damping
+On top of the MuJoCo model of :func:`uvs.sim.mujoco.mjcf.build_model` (whose per-joint damping
 and Coulomb ``frictionloss`` stand for joint-side bearing friction) this module adds the drive
 train of ``shared/reference/wam.md``, motor = R joint:
 
@@ -13,7 +13,7 @@ train of ``shared/reference/wam.md``, motor = R joint:
 - sensor noise on the recorded position, velocity and effort (:class:`SensorNoise`).
 
 All motor numbers are *assumed* (no public source gives them); they are chosen so the reflected
-inertia matches :class:`~uvs.sim.mujoco.model.JointDynamics`' armature.
+inertia matches :class:`~uvs.sim.mujoco.mjcf.JointDynamics`' armature.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from uvs.errors import ParameterError, finite_vector
 from uvs.robots import RobotDescription
 from uvs.sim.mujoco import mujoco
 from uvs.sim.mujoco.controller import WamController
-from uvs.sim.mujoco.model import JointDynamics, build_model
+from uvs.sim.mujoco.mjcf import JointDynamics, build_model
 
 
 def transmission(dof: int = 7) -> np.ndarray:

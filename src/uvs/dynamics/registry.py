@@ -13,8 +13,8 @@ from pathlib import Path
 from typing import Any
 
 from uvs.dynamics.dataset import read_json
-from uvs.dynamics.models import LinearModel, MeanModel, PhysicsModel, TorqueModel
 from uvs.dynamics.networks import AccelerationMLPModel, HybridModel, MLPModel
+from uvs.dynamics.torque_models import LinearModel, MeanModel, PhysicsModel, TorqueModel
 from uvs.errors import ParameterError, choice
 from uvs.robots import RobotDescription
 

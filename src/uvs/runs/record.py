@@ -63,7 +63,7 @@ def record(run: Run, folder: Path, observers: Sequence[Observer] = ()) -> dict[s
         trace = None
     video = None
     if run.tracked is not None and (run.config.recording.video or run.gui is not None):
-        from uvs.interface.video import VideoRecorder
+        from uvs.interface.run_video import VideoRecorder
 
         video = VideoRecorder(folder / VIDEO, run.layout, gui=run.gui)
         run.tracked.subscribe(video)

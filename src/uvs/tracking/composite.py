@@ -10,8 +10,8 @@ import numpy as np
 
 from uvs.errors import choice
 from uvs.tracking.images import Image
-from uvs.tracking.model import Model, corners
 from uvs.tracking.parts import SearchMethod
+from uvs.tracking.problem import Model, corners
 from uvs.tracking.ssm import project, quad_homography
 
 

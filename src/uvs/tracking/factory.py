@@ -10,10 +10,10 @@ from uvs.errors import ParameterError, choice, in_range
 from uvs.protocols import Tracker
 from uvs.tracking.am import make_am
 from uvs.tracking.composite import FITS, Cascade, Parallel, PatchGrid, Pyramid
-from uvs.tracking.model import Model
 from uvs.tracking.opencv import BoxTracker, ECCTracker, LKTracker
 from uvs.tracking.particle import ParticleFilter
 from uvs.tracking.parts import SearchMethod
+from uvs.tracking.problem import Model
 from uvs.tracking.registration import RegistrationTracker
 from uvs.tracking.search import ESM, ForwardAdditive, ForwardCompositional, InverseCompositional
 from uvs.tracking.ssm import TRANSLATION, make_ssm

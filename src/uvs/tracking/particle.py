@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from uvs.tracking.images import Image
-from uvs.tracking.model import Model, corners
+from uvs.tracking.problem import Model, corners
 from uvs.tracking.search import TemplateSearch
 
 

@@ -9,8 +9,8 @@ import numpy as np
 
 from uvs.protocols import Frame, TrackState
 from uvs.tracking.images import frame_array, region_image
-from uvs.tracking.model import corners
 from uvs.tracking.parts import SearchMethod
+from uvs.tracking.problem import corners
 from uvs.tracking.regions import parse_region, quad_problem, region_center, square_around
 from uvs.tracking.ssm import quad_homography
 

@@ -9,8 +9,8 @@ from __future__ import annotations
 import numpy as np
 
 from uvs.tracking.images import Image
-from uvs.tracking.model import Model, corner_motion
 from uvs.tracking.parts import SearchMethod
+from uvs.tracking.problem import Model, corner_motion
 from uvs.tracking.ssm import project, projection_jacobian
 
 

@@ -29,7 +29,7 @@ from uvs.sim.mujoco.camera import (
     check_intrinsics,
 )
 from uvs.sim.mujoco.controller import WamController
-from uvs.sim.mujoco.model import TIMESTEP, JointDynamics, build_model
+from uvs.sim.mujoco.mjcf import TIMESTEP, JointDynamics, build_model
 from uvs.sim.scenes import REALSENSE_640, ServoScene
 
 # The model's cameras: one at the rig centre, or two side by side (ServoScene.cameras).
