@@ -56,3 +56,48 @@ def test_the_length_rule_reads_the_docstring(tmp_path: Path) -> None:
         path = tmp_path / f"{name}.py"
         path.write_text(text)
         assert _long_without_reason(path) is flagged, name
+
+
+LAYER_ORDER = ("ground", "perception", "core", "safety", "worlds", "adapters", "wiring", "apps")
+
+
+def _design_packages() -> dict[str, str]:
+    """docs/DESIGN.md's package table: package -> layer."""
+    rows = {}
+    for line in (ROOT / "docs" / "DESIGN.md").read_text().splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 3 and cells[0].startswith("`") and cells[1] in LAYER_ORDER:
+            rows[cells[0].strip("`")] = cells[1]
+    return rows
+
+
+def _linter_layers() -> list[list[str]]:
+    """The layers contract of .importlinter, lowest first, each as its package names."""
+    text = (ROOT / ".importlinter").read_text()
+    block = text.split("[importlinter:contract:layers]", 1)[1].split("[importlinter:", 1)[0]
+    lines = block.split("layers =", 1)[1].splitlines()
+    layers = []
+    for line in lines:
+        line = line.split(";", 1)[0].strip()
+        if line:
+            names = line.replace("|", " ").replace(":", " ").replace("(", " ").replace(")", " ")
+            layers.append([n.removeprefix("uvs.") for n in names.split()])
+    return layers[::-1]
+
+
+def test_the_design_map_names_every_package_and_matches_the_import_layers() -> None:
+    design = _design_packages()
+    on_disk = {
+        p.stem if p.is_file() else p.name
+        for p in (ROOT / "src" / "uvs").iterdir()
+        if (p.suffix == ".py" and p.stem != "__init__") or (p / "__init__.py").is_file()
+    }
+    assert set(design) == on_disk, "docs/DESIGN.md's package table is out of date"
+    ranks = [
+        {LAYER_ORDER.index(design[name]) for name in layer if name in design}
+        for layer in _linter_layers()
+    ]
+    flat = [r for layer in ranks for r in sorted(layer)]
+    assert flat == sorted(flat), "DESIGN.md's layers and .importlinter's disagree"
+    linted = {name for layer in _linter_layers() for name in layer}
+    assert set(design) <= linted, "every package is in the layers contract"
