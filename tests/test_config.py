@@ -158,9 +158,7 @@ def test_flags_and_set_reach_the_run(tmp_path: Path) -> None:
 
 
 def test_wam4_config_runs_on_the_geometric_world(tmp_path: Path) -> None:
-    path = _write(
-        tmp_path, 'world = "geometric"\nscene = "3dof"\n[arm]\nrobot = "wam4"\n'
-    )
+    path = _write(tmp_path, 'world = "geometric"\nscene = "3dof"\n[arm]\nrobot = "wam4"\n')
     assert main(["servo", "--config", str(path), "--out", str(tmp_path / "runs")]) == 0
     (run,) = (tmp_path / "runs").iterdir()
     steps = [json.loads(line) for line in (run / "steps.jsonl").read_text().splitlines()]

@@ -473,7 +473,7 @@ def test_stale_camera_frames_stop_the_uvs_node(ros_node: None) -> None:
     servo = subprocess.Popen(
         [sys.executable, "-m", "uvs.cli.main", "ros", "servo", "--no-depth", "--stale-after", "0.3"]
         + ["--namespace", "/stale_frames/wam", "--camera-namespace", "/stale_frames/camera"]
-        + ["--region", "256", "180", "--target", "300", "200", "--joints", "0", "2"],
+        + ["--region", "256", "180", "--target", "300", "200", "--joints", "1", "3"],
         env={**os.environ},
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
@@ -492,7 +492,7 @@ def test_stale_camera_frames_stop_the_uvs_node(ros_node: None) -> None:
         stop_node(node)
     assert servo.returncode == 1, out
     assert (
-        "uvs ros servo: stopped: camera 0 stopped delivering frames: the newest frame on "
+        "uvs ros servo: FAILED (fault while exploring: the newest frame on "
         "/stale_frames/camera/color/image_raw is" in out
     ), out
     assert "Traceback" not in out

@@ -109,7 +109,8 @@ def test_stale_joint_states_stop_the_uvs_node(tmp_path: Path) -> None:
         out, _ = servo.communicate(timeout=30)
     text = out.decode()
     assert servo.returncode == 1
-    assert "uvs ros servo: stopped: joint_states are" in text and "Traceback" not in text
+    assert "uvs ros servo: FAILED (fault" in text and "Traceback" not in text, text
+    assert "joint_states are" in text or "/wam/joint_move failed" in text, text
 
 
 @pytest.mark.slow

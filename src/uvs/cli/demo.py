@@ -14,7 +14,7 @@ import os
 from pathlib import Path
 
 from uvs.cli.options import add_field, add_servo_fields, add_set, joints_flag, overrides
-from uvs.cli.progress import ProgressLine
+from uvs.cli.progress import ProgressLine, status_line
 
 DEMO_EPILOG = """examples:
   uvs demo                                  the simulated WAM reaches a random target (seed 0)
@@ -111,7 +111,7 @@ def execute(config, name: str) -> int:  # noqa: ANN001 (RunConfig)
 
 
 def report(summary: dict, folder: Path) -> None:
-    status = "reached" if summary["success"] else f"FAILED ({summary['reason']})"
+    status = status_line(summary["success"], summary["outcome"], summary["reason"])
     error = summary["final_error_px"]
     print(
         f"{status} in {summary['steps']} steps"

@@ -49,14 +49,14 @@ def build_parser(argv: list[str]) -> argparse.ArgumentParser:
 
 def exit_status(exc: Exception) -> int | None:
     """Print an expected error on one line and return its exit status; None for anything else."""
-    from uvs.control.jacobian import DegenerateJacobianError
     from uvs.errors import ConfigError, ParameterError
+    from uvs.interface.gui import QuitRequested
     from uvs.ros.env import RosUnavailable
 
     expected = (
         ((ParameterError, ConfigError), "error: ", 2),
         ((RosUnavailable,), "", 2),
-        ((DegenerateJacobianError,), "", 1),
+        ((QuitRequested,), "quit before a task was picked: ", 1),
     )
     for classes, prefix, status in expected:
         if isinstance(exc, classes):

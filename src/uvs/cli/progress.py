@@ -26,3 +26,10 @@ class ProgressLine:
 
     def close(self) -> None:
         self.bar.close()
+
+
+def status_line(success: bool, outcome: str, reason: str) -> str:
+    """How a run ended, in words: reached, stopped (a request), or FAILED and why."""
+    if success:
+        return "reached"
+    return reason if outcome == "stopped" else f"FAILED ({reason})"

@@ -143,7 +143,9 @@ def run_servo(args: argparse.Namespace) -> int:
 
 def serve(config) -> int:  # noqa: ANN001 (RunConfig with world = "ros")
     """Run the UVS node of ``config`` (validated); 0 when it reached the goal."""
-    from uvs.cli.progress import ProgressLine
+    import numpy as np
+
+    from uvs.cli.progress import ProgressLine, status_line
     from uvs.ros.uvs_node import STOPS
     from uvs.runs.build import build
 
@@ -168,11 +170,11 @@ def serve(config) -> int:  # noqa: ANN001 (RunConfig with world = "ros")
         return 1
     finally:
         progress.close()
-    status = "reached" if result.success else f"FAILED ({result.reason})"
-    depth = result.final_depth_error
+    status = status_line(result.success, result.outcome.name.lower(), result.reason)
+    error, depth = result.final_image_error, result.final_depth_error
     print(
-        f"uvs ros servo: {status} in {result.steps} steps, final error "
-        f"{result.final_image_error:.2f} px"
+        f"uvs ros servo: {status} in {result.steps} steps"
+        + (f", final error {error:.2f} px" if np.isfinite(error) else "")
         + ("" if depth is None else f", {depth * 1e3:.1f} mm in depth"),
         flush=True,
     )

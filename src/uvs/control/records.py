@@ -83,6 +83,7 @@ class ServoResult:
     start: np.ndarray
     goal: np.ndarray  # at the end (a goal source's last measure)
     initial_jacobian: np.ndarray | None = None  # the exploratory estimate (None with a model)
+    exploring: bool = False  # it ended while exploring the Jacobian, before the first step
 
     @property
     def success(self) -> bool:
@@ -90,4 +91,5 @@ class ServoResult:
 
     @property
     def reason(self) -> str:
-        return self.outcome.value + (f": {self.detail}" if self.detail else "")
+        where = " while exploring" if self.exploring else ""
+        return self.outcome.value + where + (f": {self.detail}" if self.detail else "")

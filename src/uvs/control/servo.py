@@ -115,31 +115,35 @@ class Servo:
         step budget, divergence, lost features, a degenerate Jacobian, a fault or a stop
         request; the arm is stopped in every case.
         """
-        J0 = jacobian
         if not hasattr(goal, "measure"):
             goal = self._goal(goal)  # a bad goal fails before anything moves
         try:
+            J0 = jacobian
             if J0 is None and self.jacobian_model is None:
-                J0 = explore_jacobian(self.arm, self.source, self.exploration, self.stop)
+                try:
+                    J0 = explore_jacobian(self.arm, self.source, self.exploration, self.stop)
+                except (FeatureLost, StopRequested, DegenerateJacobianError, *self.faults) as exc:
+                    return self._ended_exploring(exc, goal)
                 log.info("initial Jacobian %s", J0.tolist())
             return self._servo(goal, J0)
-        except (FeatureLost, StopRequested, DegenerateJacobianError, *self.faults) as exc:
-            self.arm.stop()
-            outcome = _outcome_of(exc)
-            goal = goal if isinstance(goal, np.ndarray) else np.full(self.layout.size, np.nan)
-            return ServoResult(
-                outcome,
-                f"while exploring: {exc}",
-                0,
-                np.nan,
-                None,
-                np.zeros((self.layout.size, self.arm.dof)),
-                goal[None],
-                goal,
-                goal,
-            )
         finally:
             self.arm.stop()
+
+    def _ended_exploring(self, exc: BaseException, goal: np.ndarray | FeatureSource) -> ServoResult:
+        """The result of a run that ended before its first step."""
+        goal = goal if isinstance(goal, np.ndarray) else np.full(self.layout.size, np.nan)
+        return ServoResult(
+            _outcome_of(exc),
+            str(exc),
+            0,
+            np.nan,
+            None,
+            np.zeros((self.layout.size, self.arm.dof)),
+            goal[None],
+            goal,
+            goal,
+            exploring=True,
+        )
 
     def _servo(self, goal: np.ndarray | FeatureSource, jacobian: np.ndarray | None) -> ServoResult:
         cfg, layout = self.config, self.layout

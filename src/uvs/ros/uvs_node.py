@@ -34,7 +34,7 @@ from uvs.robots import robot
 from uvs.ros.camera_topics import RosCamera, StaleFrames
 from uvs.ros.env import check_master, import_ros
 from uvs.ros.task import wait_for_task
-from uvs.ros.wam_client import StaleData, WamClient
+from uvs.ros.wam_client import DriverFault, StaleData, WamClient
 from uvs.tracking import make_tracker
 
 if TYPE_CHECKING:
@@ -46,7 +46,7 @@ POINT_TOPIC = "/uvs/tracked_point"
 TARGET_TOPIC = "/uvs/tracked_target"  # a target region's tracked centre (GUI pick with ``t``)
 # The ROS streams' failures: while connecting the CLI reports them as one line; during a run
 # they end it as a fault, the arm stopped.
-FAULTS = (StaleData, StaleFrames, TimeoutError)
+FAULTS = (StaleData, StaleFrames, DriverFault, TimeoutError)
 STOPS = (*FAULTS, FeatureLost)
 
 
@@ -134,9 +134,10 @@ class GuiRun(WallClock):
 
     Every wait (the servo's velocity steps, the arm's ``move_to``) shows each newly tracked frame
     with the overlay: the region and the target while exploring, then the servo's plan and step.
-    The GUI's keys work: stop and quit request the run's stop (the GUI's ``stop`` signal) and
-    end the wait; pause stops the arm's velocity stream and blocks :meth:`sleep` until resumed
-    (a ``move_to`` under way, at most one exploratory motion, still ends).
+    The GUI's keys work: stop and quit request the run's stop (the GUI's ``stop`` signal, which
+    the servo loop checks between motions and within velocity steps); pause stops the arm's
+    velocity stream and blocks :meth:`sleep` until resumed (a ``move_to`` under way, at most one
+    exploratory motion, still ends).
     """
 
     def __init__(self, gui: TaskGUI, features: LiveFeatures, goal: np.ndarray):
@@ -152,7 +153,7 @@ class GuiRun(WallClock):
 
     def sleep(self, seconds: float) -> None:
         end = time.monotonic() + seconds
-        while (remaining := end - time.monotonic()) > 0 and not self.gui.stop.requested:
+        while (remaining := end - time.monotonic()) > 0:
             tracked = self.features.latest(self._shown, remaining)
             if tracked is not None:
                 frame, state = tracked

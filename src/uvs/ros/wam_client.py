@@ -28,6 +28,10 @@ class StaleData(RuntimeError):
     """The robot's joint states stopped arriving."""
 
 
+class DriverFault(RuntimeError):
+    """The wam_node did not serve a request (it died or refused)."""
+
+
 class WamClient:
     """A WAM (any DOF, any active joints) driven through a wam_node."""
 
@@ -119,7 +123,10 @@ class WamClient:
         if not self.limits.contains(target[list(self.active_joints)]):
             raise ParameterError("q", q, f"within {self.limits.lower} .. {self.limits.upper}")
         self.stop()
-        self._joint_move(target.astype(np.float32).tolist())
+        try:
+            self._joint_move(target.astype(np.float32).tolist())
+        except self._rospy.ServiceException as exc:
+            raise DriverFault(f"{self.ns}/joint_move failed: {exc}") from None
         deadline = time.monotonic() + timeout
         while blocking:
             with self._lock:
