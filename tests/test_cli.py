@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import subprocess
 import sys
@@ -151,3 +152,34 @@ def test_lost_tracker_ends_the_run_with_a_reason_not_a_trace(tmp_path: Path) -> 
 def test_unknown_tracker_exits_2_before_anything_moves(tmp_path: Path, capsys) -> None:  # noqa: ANN001
     assert main(["demo", "--headless", "--tracker", "nope", "--out", str(tmp_path)]) == 2
     assert "tracker" in capsys.readouterr().err and _run_dirs(tmp_path) == []
+
+
+def _subparsers(parser: argparse.ArgumentParser, name: str = "uvs"):  # noqa: ANN202
+    """Every (name, parser) below ``parser``, itself included."""
+    yield name, parser
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub_name, sub in action.choices.items():
+                yield from _subparsers(sub, f"{name} {sub_name}")
+
+
+def test_every_command_explains_itself() -> None:
+    """Help on every option, defaults shown, an example epilog on every subcommand, and joints
+    numbered from 1 wherever a flag takes them."""
+    from uvs.cli.main import COMMANDS, build_parser
+
+    for command in COMMANDS:
+        parser = build_parser([command])
+        for name, sub in _subparsers(parser):
+            if name.split()[1:2] != [command]:  # the others are listed, not registered
+                continue
+            assert sub.epilog and "examples:" in sub.epilog, name
+            text = sub.format_help()
+            for action in sub._actions:
+                if action.help in (None, "") and not isinstance(action, argparse._SubParsersAction):
+                    raise AssertionError(f"{name} {action.option_strings}: no help text")
+                shows_default = action.default in (None, False, argparse.SUPPRESS) or (
+                    action.help and "default" in action.help
+                )
+                assert shows_default or "(default:" in text, (name, action.dest)
+            assert "0-based" not in text, name

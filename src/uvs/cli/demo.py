@@ -13,7 +13,14 @@ import argparse
 import os
 from pathlib import Path
 
-from uvs.cli.options import add_field, add_servo_fields, add_set, joints_flag, overrides
+from uvs.cli.options import (
+    HelpFormatter,
+    add_field,
+    add_servo_fields,
+    add_set,
+    joints_flag,
+    overrides,
+)
 from uvs.cli.progress import ProgressLine, status_line
 
 DEMO_EPILOG = """examples:
@@ -31,7 +38,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="The main job: the simulated WAM explores its Jacobian and servos a tracked "
         "cube face to a target; writes a run folder (video, plots, step log, summary).",
         epilog=DEMO_EPILOG,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     add_run_arguments(demo)
     demo.set_defaults(func=run, config=None)

@@ -7,39 +7,77 @@ import sys
 
 import numpy as np
 
+from uvs.cli.options import HelpFormatter
 from uvs.robots import ROBOTS
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    parser = sub.add_parser("dynamics", help="data-driven inverse dynamics of the WAM")
+    parser = sub.add_parser(
+        "dynamics",
+        help="data-driven inverse dynamics of the WAM",
+        epilog="examples:\n  uvs dynamics collect multi.json\n"
+        "  uvs dynamics train multi.json --model hybrid --out hybrid.json\n"
+        "  uvs dynamics evaluate hybrid.json fourier.json --plot torque.png",
+        formatter_class=HelpFormatter,
+    )
     commands = parser.add_subparsers(dest="dynamics_command", required=True)
 
-    collect = commands.add_parser("collect", help="record an excitation to a JSON dataset")
+    collect = commands.add_parser(
+        "collect",
+        help="record an excitation to a JSON dataset",
+        epilog="examples:\n  uvs dynamics collect multi.json --count 1000\n"
+        "  uvs dynamics collect j2.json --joint 2\n"
+        "  uvs dynamics collect fourier.json --excitation fourier --seconds 60",
+        formatter_class=HelpFormatter,
+    )
     collect.add_argument("out", help="dataset file (.json or .json.gz)")
-    collect.add_argument("--source", choices=("sim", "ros"), default="sim")
-    collect.add_argument("--excitation", choices=("setpoints", "fourier"), default="setpoints")
+    collect.add_argument(
+        "--source", choices=("sim", "ros"), default="sim", help="the MuJoCo WAM or /wam over ROS"
+    )
+    collect.add_argument(
+        "--excitation",
+        choices=("setpoints", "fourier"),
+        default="setpoints",
+        help="normally distributed set-points (the seed's) or a Fourier trajectory",
+    )
     collect.add_argument("--count", type=int, default=1000, help="set-points")
     collect.add_argument("--joint", type=int, default=None, help="move only this joint (1-7)")
     collect.add_argument("--spread", type=float, default=0.25, help="std / half range")
     collect.add_argument("--seconds", type=float, default=120.0, help="Fourier / ROS duration")
-    collect.add_argument("--seed", type=int, default=0)
-    collect.add_argument("--robot", choices=sorted(ROBOTS), default="wam7")
+    collect.add_argument("--seed", type=int, default=0, help="the excitation's random seed")
+    collect.add_argument("--robot", choices=sorted(ROBOTS), default="wam7", help="the robot")
     collect.set_defaults(func=run_collect)
 
-    train = commands.add_parser("train", help="fit a model on datasets (split by segment)")
-    train.add_argument("datasets", nargs="+")
+    train = commands.add_parser(
+        "train",
+        help="fit a model on datasets (split by segment)",
+        epilog="examples:\n  uvs dynamics train multi.json --model physics --out physics.json\n"
+        "  uvs dynamics train multi.json --model mlp --split shuffled --out mlp.json",
+        formatter_class=HelpFormatter,
+    )
+    train.add_argument("datasets", nargs="+", help="dataset files")
     train.add_argument("--model", default="hybrid", help="mean, linear, physics, mlp, ...")
     train.add_argument("--out", required=True, help="model file (.json)")
-    train.add_argument("--split", choices=("segment", "shuffled"), default="segment")
-    train.add_argument("--seed", type=int, default=0)
-    train.add_argument("--robot", choices=sorted(ROBOTS), default="wam7")
+    train.add_argument(
+        "--split",
+        choices=("segment", "shuffled"),
+        default="segment",
+        help="validation by whole trajectory segments, or by shuffled samples (the seed's)",
+    )
+    train.add_argument("--seed", type=int, default=0, help="split and initialisation seed")
+    train.add_argument("--robot", choices=sorted(ROBOTS), default="wam7", help="the robot")
     train.set_defaults(func=run_train)
 
-    evaluate = commands.add_parser("evaluate", help="score a saved model on datasets")
-    evaluate.add_argument("model")
-    evaluate.add_argument("datasets", nargs="+")
+    evaluate = commands.add_parser(
+        "evaluate",
+        help="score a saved model on datasets",
+        epilog="examples:\n  uvs dynamics evaluate hybrid.json fourier.json --plot torque.png",
+        formatter_class=HelpFormatter,
+    )
+    evaluate.add_argument("model", help="a model file saved by train")
+    evaluate.add_argument("datasets", nargs="+", help="dataset files")
     evaluate.add_argument("--plot", default=None, help="PNG of predicted vs measured torque")
-    evaluate.add_argument("--robot", choices=sorted(ROBOTS), default="wam7")
+    evaluate.add_argument("--robot", choices=sorted(ROBOTS), default="wam7", help="the robot")
     evaluate.set_defaults(func=run_evaluate)
 
 

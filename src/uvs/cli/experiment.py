@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 
+from uvs.cli.options import HelpFormatter
 from uvs.errors import ParameterError
 
 EXPERIMENTS = ("alpha", "cameras", "model", "solvers")
@@ -16,11 +17,24 @@ WORLDS = ("geometric", "mujoco")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    parser = sub.add_parser("experiment", help="run a servo experiment and print its table")
-    parser.add_argument("name", choices=EXPERIMENTS)
-    parser.add_argument("--episodes", type=int, default=200)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--mode", choices=("position", "velocity"), default=None)
+    parser = sub.add_parser(
+        "experiment",
+        help="run a servo experiment and print its table",
+        description="Seeded servo episodes for every variant of an experiment (the same targets "
+        "for every variant); one table row per variant.",
+        epilog="examples:\n  uvs experiment model --episodes 200 --seed 0\n"
+        "  uvs experiment cameras --episodes 100 --world mujoco --json",
+        formatter_class=HelpFormatter,
+    )
+    parser.add_argument("name", choices=EXPERIMENTS, help="the experiment")
+    parser.add_argument("--episodes", type=int, default=200, help="episodes per variant")
+    parser.add_argument("--seed", type=int, default=0, help="the first episode's seed")
+    parser.add_argument(
+        "--mode",
+        choices=("position", "velocity"),
+        default=None,
+        help="servo mode (default: each variant's)",
+    )
     parser.add_argument("--world", choices=WORLDS, default="geometric", help="simulator")
     parser.add_argument("--json", action="store_true", help="one JSON object per row")
     parser.set_defaults(func=run)

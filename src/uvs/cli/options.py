@@ -14,6 +14,10 @@ from uvs.runs.config import RunConfig, merge, parse_overrides
 FIELD = "_uvs_field:"  # dest prefix of the flags bound to a configuration field
 
 
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """Every subcommand's help: defaults shown, the epilog's examples kept as written."""
+
+
 def model_field(path: str) -> Any:
     """The pydantic field at dotted ``path`` of RunConfig (e.g. ``servo.alpha``)."""
     model: type[BaseModel] = RunConfig

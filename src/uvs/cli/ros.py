@@ -10,27 +10,37 @@ import tempfile
 import time
 from pathlib import Path
 
+from uvs.cli.options import HelpFormatter
 from uvs.errors import ParameterError
 from uvs.robots import ROBOTS
+from uvs.tracking import DEFAULT_TRACKER
 
 PHYSICS = ("mujoco", "kinematic")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    parser = sub.add_parser("ros", help="ROS 1 nodes")
+    parser = sub.add_parser(
+        "ros",
+        help="ROS 1 nodes",
+        epilog="examples:\n  uvs ros up\n  uvs ros sim-wam & uvs ros servo --gui",
+        formatter_class=HelpFormatter,
+    )
     nodes = parser.add_subparsers(dest="node", required=True)
     sim = nodes.add_parser(
-        "sim-wam", help="a simulated Barrett wam_node (and, on MuJoCo, a RealSense) on the master"
+        "sim-wam",
+        help="a simulated Barrett wam_node (and, on MuJoCo, a RealSense) on the master",
+        epilog="examples:\n  uvs ros sim-wam\n  uvs ros sim-wam --robot wam4 --physics kinematic",
+        formatter_class=HelpFormatter,
     )
-    sim.add_argument("--robot", choices=sorted(ROBOTS), default="wam7")
+    sim.add_argument("--robot", choices=sorted(ROBOTS), default="wam7", help="the robot")
     sim.add_argument(
         "--physics",
         choices=PHYSICS,
         default="mujoco",
         help="mujoco: WAM dynamics and a rendered RGB-D camera; kinematic: joints only",
     )
-    sim.add_argument("--namespace", default="/wam")
-    sim.add_argument("--camera-namespace", default="/camera")
+    sim.add_argument("--namespace", default="/wam", help="wam_node's namespace")
+    sim.add_argument("--camera-namespace", default="/camera", help="the camera topics' namespace")
     sim.add_argument("--camera-rate", type=float, default=30.0, help="frames per second")
     sim.add_argument("--seed", type=int, default=0, help="the demo episode (cube pick, goal)")
     sim.add_argument("--duration", type=float, default=None, help="stop after SECONDS")
@@ -39,12 +49,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     up = nodes.add_parser(
         "up",
         help="the whole simulated system on loopback: rosmaster, sim wam_node + camera, UVS node",
+        epilog="examples:\n  uvs ros up\n  uvs ros up --gui --tracker lmes\n"
+        "  uvs ros up --no-servo --port 0",
+        formatter_class=HelpFormatter,
     )
     up.add_argument("--address", default="127.0.0.1", help="bind and advertise (ROS_IP)")
     up.add_argument("--port", type=int, default=11311, help="master port (0: a free one)")
     up.add_argument("--ros-home", type=Path, default=None, help="logs (default: a temp folder)")
     up.add_argument("--seed", type=int, default=0, help="the demo episode (cube pick, goal)")
-    up.add_argument("--tracker", default="esm")
+    up.add_argument("--tracker", default=DEFAULT_TRACKER, help="the UVS node's tracker")
     up.add_argument("--gui", action="store_true", help="the UVS node picks the task in a window")
     up.add_argument("--no-servo", dest="servo", action="store_false", help="master + sim only")
     up.add_argument("--duration", type=float, default=None, help="stop after SECONDS")
@@ -64,7 +77,7 @@ def _register_servo(nodes: argparse._SubParsersAction) -> None:
         epilog="examples:\n  uvs ros servo                      (after uvs ros sim-wam)\n"
         "  uvs ros servo --real --joints 1 2 4 --region 306 170 337 140 367 172 336 202 "
         "--target 293 37 1.51\n  uvs ros servo --gui --tracker lmes",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     add_field(servo, "--real", "ros.real", action="store_const", const=True)
     add_field(

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from uvs.cli.demo import add_run_arguments, run
+from uvs.cli.options import HelpFormatter
 
 EPILOG = """examples:
   uvs servo --config examples/wam_3dof.toml
@@ -21,7 +22,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="The pipeline with every choice in one TOML file (see examples/); flags and "
         "--set override single fields.",
         epilog=EPILOG,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     parser.add_argument("--config", type=Path, required=True, help="a TOML run configuration")
     add_run_arguments(parser)

@@ -13,6 +13,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from uvs.cli.options import HelpFormatter
 from uvs.errors import ParameterError, choice
 from uvs.interface.colormap import depth_image
 from uvs.interface.media import VideoWriter
@@ -24,7 +25,14 @@ FPS = 30.0  # camera frames per simulated second, and the video's frame rate
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    parser = sub.add_parser("sim", help="record the simulated WAM scene (PNG frames or MP4)")
+    parser = sub.add_parser(
+        "sim",
+        help="record the simulated WAM scene (PNG frames or MP4)",
+        description="Record the MuJoCo WAM scene headless, as its cameras see it.",
+        epilog="examples:\n  uvs sim --out scene.mp4\n"
+        "  uvs sim --scene 3dof-near --camera center --depth --hand box --out frames/",
+        formatter_class=HelpFormatter,
+    )
     parser.add_argument("--scene", default="3dof", help=f"one of {', '.join(SCENES)}")
     parser.add_argument("--camera", default="all", help=f"one of {', '.join(CAMERAS)}")
     parser.add_argument("--frames", type=int, default=150, help=f"frames to record ({FPS:g} per s)")

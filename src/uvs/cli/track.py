@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from uvs.cli.options import HelpFormatter
 from uvs.errors import ParameterError
 from uvs.hardware import HardwareUnavailable
 from uvs.hardware.webcam import Webcam
@@ -26,14 +27,23 @@ from uvs.tracking.streams import folder_frames, track_frames, video_frames
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    parser = sub.add_parser("track", help="track a region through a video and draw it")
+    parser = sub.add_parser(
+        "track",
+        help="track a region through a video and draw it",
+        description="Run a tracker on a video, an image folder or a webcam; write the annotated "
+        "video (H.264 MP4).",
+        epilog="examples:\n  uvs track clip.mp4 --box 300,200,60,60\n"
+        "  uvs track frames/ --tracker lmes --corners 10,10,60,12,58,70,8,66 --output out.mp4\n"
+        "  uvs track webcam:0 --point 320,240 --tracker lk",
+        formatter_class=HelpFormatter,
+    )
     parser.add_argument("source", help="a video file, an image folder, or webcam:N")
     where = parser.add_mutually_exclusive_group(required=True)
     where.add_argument("--corners", help="x0,y0,x1,y1,x2,y2,x3,y3 of the region, in order")
     where.add_argument("--box", help="x,y,width,height of an axis-aligned region")
     where.add_argument("--point", help="x,y of a point")
     defaults = RegistrationParams()
-    parser.add_argument("--tracker", choices=TRACKERS, default=DEFAULT_TRACKER)
+    parser.add_argument("--tracker", choices=TRACKERS, default=DEFAULT_TRACKER, help="tracker")
     parser.add_argument("--am", default=DEFAULT_AM, help="ssd or ncc")
     parser.add_argument("--ssm", default=DEFAULT_SSM, help="translation ... homography")
     parser.add_argument("--resolution", type=int, default=defaults.resolution, help="sampling grid")
