@@ -15,7 +15,7 @@ def _pyrealsense():  # noqa: ANN202 (module)
         import pyrealsense2 as rs
     except ImportError:
         raise HardwareUnavailable(
-            "pyrealsense2 is not installed: pip install 'uvs[realsense]' "
+            "pyrealsense2 is not installed: pip install 'uvs-servo[realsense]' "
             "(and Debian's libusb-1.0-0)"
         ) from None
     return rs
