@@ -31,30 +31,24 @@ def goal_for(world: SimWorld, seed: int) -> np.ndarray:
 
 def build_world(config: RunConfig) -> SimWorld:
     """The simulated world of ``config`` (sensor noise seeded apart from the goal)."""
-    cams, rng = config.cameras, np.random.default_rng([config.seed, 1])
-    scene = config.servo_scene()
+    cams = config.cameras
+    common = {
+        "cameras": config.camera_count,
+        "depth": config.depth,
+        "pixel_noise": cams.pixel_noise,
+        "depth_noise": cams.depth_noise,
+        "latency": cams.latency,
+        "rng": np.random.default_rng([config.seed, 1]),
+    }
     if config.world == "geometric":
-        return GeometricWorld.build(
-            scene,
-            cameras=config.camera_count,
-            depth=config.depth,
-            pixel_noise=cams.pixel_noise,
-            depth_noise=cams.depth_noise,
-            latency=cams.latency,
-            rng=rng,
-        )
+        return GeometricWorld.build(config.servo_scene(), **common)
     if config.world != "mujoco":
         raise ParameterError("world", config.world, "a simulated world (geometric or mujoco)")
     from uvs.sim.mujoco.world import MujocoWorld
 
     return MujocoWorld.build(
-        scene,
-        cameras=config.camera_count,
-        depth=config.depth,
-        pixel_noise=cams.pixel_noise,
-        depth_noise=cams.depth_noise,
-        latency=cams.latency,
-        rng=rng,
+        config.servo_scene(),
+        **common,
         # the scene's marker ball is only projected; a tracker needs the textured cube
         hand="ball" if config.tracker.name == MARKER else "box",
         realtime=config.realtime,

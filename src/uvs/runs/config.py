@@ -132,6 +132,10 @@ class RunConfig(_Strict):
             raise ValueError(f"arm.active_joints must be joints of the {dof}-DOF {self.arm.robot}")
         if self.arm.start is not None and len(self.arm.start) != dof:
             raise ValueError(f"arm.start needs {dof} joint angles")
+        if self.jacobian.model_based and not (
+            self.world == "geometric" or self.tracker.name == MARKER
+        ):
+            raise ValueError("jacobian.model_based needs the projected marker (a known model)")
         if self.gui and self.world == "geometric":
             raise ValueError("gui needs images: the mujoco or ros world")
         if self.world == "ros":
