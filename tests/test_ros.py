@@ -34,6 +34,24 @@ PHYSICS = ("kinematic", "mujoco")
 # (still: drift of a held joint, locked: locked joints' deviation, travel: extra travel while
 # the hold engages), in rad.
 SLACK = {"kinematic": (1e-6, 1e-6, 0.0), "mujoco": (1e-4, 5e-3, 0.01)}
+SETTLE_TIMEOUT = 20.0  # s of wall time: generous, a loaded machine slows the simulated node
+
+
+def _settled(client, timeout: float = SETTLE_TIMEOUT) -> np.ndarray:  # noqa: ANN001
+    """The joint positions once the arm has come to rest (measured speed below 1 mrad/s for
+    0.2 s): a hold is judged on the settled arm, whatever the node's pace."""
+    deadline, still_since = time.monotonic() + timeout, None
+    while time.monotonic() < deadline:
+        with client._lock:
+            _, q, qdot = client._state
+        if np.linalg.norm(qdot) < 1e-3:
+            still_since = still_since or time.monotonic()
+            if time.monotonic() - still_since >= 0.2:
+                return q.copy()
+        else:
+            still_since = None
+        time.sleep(0.01)
+    raise AssertionError(f"the arm did not come to rest within {timeout} s")
 
 
 def _free_port() -> int:
@@ -275,8 +293,7 @@ def test_hold_false_idles_and_hold_true_holds_again(client) -> None:  # noqa: AN
     time.sleep(1.0)
     coasted = client.joint_positions()[0] - idled
     hold(True)
-    time.sleep(0.3)
-    held = client.joint_positions()[0]
+    held = _settled(client)[0]
     time.sleep(0.5)
     drift = abs(client.joint_positions()[0] - held)
     client.move_to(start)
@@ -342,7 +359,7 @@ def test_killed_client_makes_the_node_hold(client, tmp_path: Path) -> None:  # n
         victim.kill()
         victim.wait()
         time.sleep(1.0)
-        q_after = client.joint_positions()[0]
+        q_after = _settled(client)[0]
         time.sleep(0.5)
         q_later = client.joint_positions()[0]
     finally:

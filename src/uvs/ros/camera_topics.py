@@ -8,6 +8,7 @@ Depth travels as 16UC1 millimetres (0 = no data) and is metres (NaN = no data) i
 
 from __future__ import annotations
 
+import logging
 import threading
 import time
 from collections import deque
@@ -22,6 +23,8 @@ COLOR = "color/image_raw"
 COLOR_INFO = "color/camera_info"
 DEPTH = "aligned_depth_to_color/image_raw"
 DEPTH_INFO = "aligned_depth_to_color/camera_info"
+log = logging.getLogger(__name__)
+
 IMAGE_BUFFER_BYTES = 1 << 24  # rospy's socket buffer: above a 640 x 480 image, or frames pile up
 
 
@@ -109,7 +112,7 @@ class RosCamera:
         depth: bool = True,
         timeout: float = 5.0,
         stale_after: float = 0.5,
-        buffer: int = 30,
+        buffer: int = 60,
     ):
         rospy = import_ros("rospy")
         from sensor_msgs.msg import CameraInfo, Image
@@ -180,6 +183,11 @@ class RosCamera:
                 return None
             color = first()
             t = color.header.stamp.to_sec()
+            full = len(self._colors) == self._colors.maxlen
+            if after is not None and full and self._colors[0][1] is color:
+                log.warning(
+                    "%s: the consumer fell a whole buffer behind; frames were dropped", self.topic
+                )
             depths = [d for _, d in self._depths]
             depth = min(depths, key=lambda d: abs(d.header.stamp.to_sec() - t), default=None)
         return self._frame(color, depth)
