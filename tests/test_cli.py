@@ -183,3 +183,16 @@ def test_every_command_explains_itself() -> None:
                 )
                 assert shows_default or "(default:" in text, (name, action.dest)
             assert "0-based" not in text, name
+
+
+@pytest.mark.slow
+def test_main_job_on_the_4dof_wam(tmp_path: Path) -> None:
+    """``uvs demo --robot wam4``: the same task (J1, J2, J4) on the 4-DOF WAM in MuJoCo,
+    rendered frames and tracking included."""
+    done = _uvs("demo", "--robot", "wam4", "--headless", "--out", str(tmp_path))
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    (run,) = _run_dirs(tmp_path)
+    summary = json.loads((run / "summary.json").read_text())
+    assert summary["config"]["arm"]["robot"] == "wam4" and summary["true_final_error_px"] <= 2.0
+    steps = [json.loads(line) for line in (run / "steps.jsonl").read_text().splitlines()]
+    assert all(len(s["q"]) == 3 for s in steps)
