@@ -201,14 +201,26 @@ def test_joint_move_moves_the_arm(client) -> None:  # noqa: ANN001
     )  # locked joints stay put
 
 
+def _stamped_state(client) -> tuple[float, np.ndarray]:  # noqa: ANN001
+    """The next joint_states message: its stamp (the node's simulated instant) and positions."""
+    from sensor_msgs.msg import JointState
+
+    rospy = import_ros("rospy")
+    msg = rospy.wait_for_message(f"{client.ns}/joint_states", JointState, timeout=SETTLE_TIMEOUT)
+    return msg.header.stamp.to_sec(), np.array(msg.position)
+
+
 def test_velocity_command_moves_at_the_commanded_rate(client) -> None:  # noqa: ANN001
-    q0 = client.joint_positions()
+    """0.1 rad/s of the node's (simulated) time: measured against the joint states' stamps, so
+    a node that lags on a loaded machine still shows the rate."""
+    t0, q0 = _stamped_state(client)
     client.command_velocity(np.array([0.0, 0.1, 0.0]))
     time.sleep(1.0)
-    moved = client.joint_positions() - q0
+    t1, q1 = _stamped_state(client)
     client.stop()
-    # ~0.1 rad over 1 s of streaming (first message applied as zero, ramp of 0.01 s)
-    assert 0.06 < moved[1] < 0.13
+    moved = (q1 - q0)[list(client.active_joints)]
+    # ~0.1 rad/s while streaming (first message applied as zero, a ramp of 0.01 s)
+    assert 0.06 < moved[1] / (t1 - t0) < 0.13
     _, locked, _ = SLACK[client.physics]
     assert abs(moved[0]) < max(locked, 1e-3) and abs(moved[2]) < max(locked, 1e-3)
 
@@ -355,21 +367,21 @@ def test_killed_client_makes_the_node_hold(client, tmp_path: Path) -> None:  # n
     try:
         assert victim.stdout.readline().strip() == "streaming"
         time.sleep(0.6)  # moving at 0.2 rad/s
-        q_kill = client.joint_positions()[0]
         victim.kill()
         victim.wait()
+        q_kill = _stamped_state(client)[1][client.active_joints[0]]  # a state after the kill
         time.sleep(1.0)
         q_after = _settled(client)[0]
         time.sleep(0.5)
         q_later = client.joint_positions()[0]
     finally:
         victim.kill()
-    # after its last message (<= one 50 Hz client period before the kill) the arm moves
-    # 0.2 rad/s for at most 0.3 s + one 2 ms control period; plus our state's age (< 20 ms)
-    # (MuJoCo: plus the stop from 0.2 rad/s under the position PID)
+    # after its last message (<= one 50 Hz client period before the kill, and before the state
+    # read after the kill) the arm moves 0.2 rad/s for at most 0.3 s + one 2 ms control period
+    # of the node's time (MuJoCo: plus the stop from 0.2 rad/s under the position PID)
     still, _, travel = SLACK[client.physics]
-    assert 0.0 <= q_after - q_kill <= 0.2 * (0.3 + 0.002 + 0.02 + 0.02) + travel
-    assert q_after - q_kill > 0.2 * 0.25  # it did keep going until the timeout
+    assert 0.0 <= q_after - q_kill <= 0.2 * (0.3 + 0.002 + 0.02) + travel
+    assert q_after - q_kill > 0.2 * 0.15  # it kept going towards the timeout, not stopping
     assert abs(q_later - q_after) < still  # and holds
 
 

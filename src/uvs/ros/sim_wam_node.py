@@ -75,6 +75,9 @@ class SimWamNode:
         msgs, srvs = load("wam_msgs"), load("wam_srvs")
         self._rospy, self._empty = rospy, EmptyResponse
         self._joint_state = JointState(name=[f"wam_j{i + 1}" for i in range(self.robot.dof)])
+        # joint states are stamped with the simulated instant they belong to, on the ROS clock:
+        # the same as wall time at real-time pace, behind it when the simulation lags
+        self._epoch = rospy.Time.now().to_sec() - self.clock.now()
         self._pose = PoseStamped()
         self._pose.header.frame_id = "wam/base_link"
         ns = self.ns
@@ -183,7 +186,7 @@ class SimWamNode:
 
     def _publish(self) -> None:
         q, qdot = self.arm.joint_positions(), self.arm.joint_velocities()
-        stamp = self._rospy.Time.now()
+        stamp = self._rospy.Time.from_sec(self._epoch + self.clock.now())
         js = self._joint_state
         js.header.stamp, js.position, js.velocity = stamp, q.tolist(), qdot.tolist()
         js.effort = self.efforts().tolist()
