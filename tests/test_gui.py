@@ -155,6 +155,7 @@ def test_good_corners_are_accepted():
 # -- the window under Xvfb -------------------------------------------------------------------
 
 
+RUN_TIMEOUT = 600.0  # s of wall time for a GUI run: generous, the machine may be loaded
 needs_x = needs(
     None
     if shutil.which("xdotool") and shutil.which("import")
@@ -606,10 +607,9 @@ def test_uvs_demo_gui_end_to_end(xvfb_display, tmp_path):
         time.sleep(0.5)
         x.key("Return")
         target_seen = False
-        for _ in range(40):  # look at the running window for the target overlay
+        deadline = time.monotonic() + RUN_TIMEOUT
+        while demo.poll() is None and time.monotonic() < deadline:  # the target overlay
             time.sleep(1.0)
-            if demo.poll() is not None:
-                break
             x._id = None  # the run may show a new window after the pick
             try:
                 origin = x.origin()

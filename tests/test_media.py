@@ -122,3 +122,24 @@ def test_the_run_video_writes_the_frames_it_is_given_with_the_region(tmp_path):
     assert images[-1][60, 10].max() < 40  # outside it: the dark frame, not camera 0's white
     with Image.open(tmp_path / "run.gif") as gif:
         assert gif.n_frames == 3 and gif.size == (W // 2, H // 2)  # frames 0, 2, 4, halved
+
+
+def test_the_run_video_shows_the_target_while_exploring(tmp_path):
+    """Before the first plan the tracked region and, given the goal, the target are drawn."""
+    from uvs.interface.overlay import TARGET_COLOR
+
+    layout = FeatureLayout.points([(W, H)], 1)
+    goal = np.array([150.0, 100.0])
+    corners = np.array([[40.0, 30.0], [80.0, 30.0], [80.0, 60.0], [40.0, 60.0]])
+    state = TrackState(corners, corners.mean(axis=0), ok=True, score=1.0)
+    shown = []
+    for with_goal in (False, True):
+        video = VideoRecorder(
+            tmp_path / f"{with_goal}.mp4", layout, goal=goal if with_goal else None
+        )
+        video(0, _frame(np.zeros((H, W, 3), np.uint8), 0.0), state)
+        video.close()
+        _, images = read_back(tmp_path / f"{with_goal}.mp4")
+        ring = images[0][88:113, 138:163].reshape(-1, 3).astype(int)
+        shown.append(bool(np.any(np.abs(ring - TARGET_COLOR).max(axis=1) < 40)))
+    assert shown == [False, True]

@@ -22,8 +22,8 @@ class VideoRecorder:
     after every tracked frame; other cameras are ignored. It is also a servo observer
     (:meth:`on_plan`, :meth:`on_step`) for the waypoints and the latest step it draws. Every
     ``gif_every``-th frame, halved, is kept for a GIF. With a ``gui`` (TaskGUI) each frame is also
-    shown live, and its keys work. The file is created at the first frame, so ``path`` may be
-    set until then.
+    shown live, and its keys work. With ``goal`` the target is drawn while exploring too. The
+    file is created at the first frame, so ``path`` may be set until then.
     """
 
     def __init__(
@@ -34,8 +34,10 @@ class VideoRecorder:
         fps: float = 30.0,
         gif_every: int = 3,
         gui=None,  # noqa: ANN001 (a TaskGUI)
+        goal: np.ndarray | None = None,
     ):
         self.path, self.layout, self.camera = Path(path), layout, camera
+        self.goal = None if goal is None else layout.uv(np.asarray(goal, float), camera)[0]
         self.fps, self.gif_every, self.gui = fps, gif_every, gui
         self.record: StepRecord | None = None
         self.waypoints: np.ndarray | None = None
@@ -50,8 +52,8 @@ class VideoRecorder:
         self.record = record
 
     def _view(self, state: TrackState) -> OverlayView:
-        if self.waypoints is None:  # exploring: only the tracked region
-            return OverlayView(corners=state.corners, center=state.center, phase="exploring")
+        if self.waypoints is None:  # exploring: the tracked region (and the target)
+            return OverlayView(state.corners, state.center, self.goal, phase="exploring")
         return view_from(self.record, self.layout, self.camera, state, self.waypoints)
 
     def __call__(self, camera: int, frame: Frame, state: TrackState) -> None:

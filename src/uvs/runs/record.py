@@ -65,7 +65,7 @@ def record(run: Run, folder: Path, observers: Sequence[Observer] = ()) -> dict[s
     if run.tracked is not None and (run.config.recording.video or run.gui is not None):
         from uvs.interface.run_video import VideoRecorder
 
-        video = VideoRecorder(folder / VIDEO, run.layout, gui=run.gui)
+        video = VideoRecorder(folder / VIDEO, run.layout, gui=run.gui, goal=run.goal)
         run.tracked.subscribe(video)
         observers = [*observers, video]
     with RunRecorder(folder, run.layout) as recorder:
