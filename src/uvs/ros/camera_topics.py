@@ -25,6 +25,8 @@ DEPTH = "aligned_depth_to_color/image_raw"
 DEPTH_INFO = "aligned_depth_to_color/camera_info"
 log = logging.getLogger(__name__)
 
+FRAME_BUFFER = 60  # frames kept on both ends of an image topic (2 s at 30 Hz)
+
 IMAGE_BUFFER_BYTES = 1 << 24  # rospy's socket buffer: above a 640 x 480 image, or frames pile up
 
 
@@ -82,9 +84,13 @@ class CameraPublisher:
 
         ns = namespace.rstrip("/")
         self.frame_id = frame_id
-        self._color = rospy.Publisher(f"{ns}/{COLOR}", Image, queue_size=1)
+        # images queue as many frames as a RosCamera keeps: a publisher thread starved on a
+        # loaded machine delays frames rather than dropping them (the tracker then never sees
+        # the region jump between two frames it was given)
+        images = {"queue_size": FRAME_BUFFER}
+        self._color = rospy.Publisher(f"{ns}/{COLOR}", Image, **images)
         self._color_info = rospy.Publisher(f"{ns}/{COLOR_INFO}", CameraInfo, queue_size=1)
-        self._depth = rospy.Publisher(f"{ns}/{DEPTH}", Image, queue_size=1)
+        self._depth = rospy.Publisher(f"{ns}/{DEPTH}", Image, **images)
         self._depth_info = rospy.Publisher(f"{ns}/{DEPTH_INFO}", CameraInfo, queue_size=1)
 
     def publish(self, frame: Frame) -> None:
@@ -112,7 +118,7 @@ class RosCamera:
         depth: bool = True,
         timeout: float = 5.0,
         stale_after: float = 0.5,
-        buffer: int = 60,
+        buffer: int = FRAME_BUFFER,
     ):
         rospy = import_ros("rospy")
         from sensor_msgs.msg import CameraInfo, Image
