@@ -103,10 +103,13 @@ def execute(config, name: str) -> int:  # noqa: ANN001 (RunConfig)
             f"uvs {name}: {built.description}, seed {config.seed}, "
             f"goal {np.round(built.goal, 3).tolist()}"
         )
-        print(
-            f"exploring: each of {', '.join(built.arm.joint_names)} moved "
-            f"+-{config.jacobian.delta} rad (most distal first)"
-        )
+        jacobian = config.jacobian
+        if not jacobian.model_based:
+            sign = "+-" if jacobian.order == "central" else "+"
+            print(
+                f"exploring: each of {', '.join(built.arm.joint_names)} moved "
+                f"{sign}{jacobian.delta} rad (most distal first)"
+            )
         folder = run_folder(built, name)
         progress = ProgressLine(config.servo.max_steps)
         try:

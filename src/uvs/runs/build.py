@@ -17,7 +17,7 @@ from uvs.errors import ParameterError
 from uvs.features.layout import FeatureLayout
 from uvs.features.task import Task
 from uvs.features.tracked import CameraFeed, TrackedFeatures
-from uvs.protocols import FeatureSource
+from uvs.protocols import FeatureSource, Frame
 from uvs.runs.config import MARKER, PRIVILEGED, RunConfig
 from uvs.runs.run import Run
 from uvs.sim.geometric import GeometricWorld, SimWorld
@@ -140,12 +140,14 @@ def _mujoco(config: RunConfig, world: Any, task: Task | None) -> Run:
         )
     else:
         cameras = [world.camera(name) for name in names]
-        tracked = _track(config, cameras, task.regions)
-        feeds = [tracked]
+        feed = CameraFeed(cameras, [])
+        frames = feed.read()  # the frames every tracker starts on
+        tracked = _track(config, frames, task.regions)
+        feed.features.append(tracked)
         if task.target_regions is not None:
-            target = _track(config, cameras, task.target_regions)
-            feeds.append(target)
-        world.clock.subscribe(CameraFeed(cameras, feeds), SENSING)
+            target = _track(config, frames, task.target_regions)
+            feed.features.append(target)
+        world.clock.subscribe(feed, SENSING)
         source = tracked
     layout = source.layout
     goal = _goal(config, layout, task.goal)
@@ -177,16 +179,15 @@ def _mujoco(config: RunConfig, world: Any, task: Task | None) -> Run:
 
 
 def _track(
-    config: RunConfig, cameras: Sequence[Any], regions: Sequence[np.ndarray]
+    config: RunConfig, frames: Sequence[Frame], regions: Sequence[np.ndarray]
 ) -> TrackedFeatures:
-    """One tracker per camera, started on ``regions`` in the cameras' current frames."""
-    feed = CameraFeed(cameras, [])
+    """One tracker per camera, started on ``regions`` in the cameras' ``frames``."""
     tracked = TrackedFeatures(
-        [c.intrinsics for c in cameras],
-        [make_tracker(config.tracker.name) for _ in cameras],
+        [f.intrinsics for f in frames],
+        [make_tracker(config.tracker.name) for _ in frames],
         depth=config.depth,
     )
-    tracked.initialize(feed.read(), regions)
+    tracked.initialize(frames, regions)
     return tracked
 
 
