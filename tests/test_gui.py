@@ -184,11 +184,21 @@ class Xdo:
         if self._id is None:
             ids = wait_for(lambda: self._run("search", "--onlyvisible", "--name", self.name))
             self._id = ids.split()[0]
-            self._run("windowfocus", "--sync", self._id)
+            self.focus()
         return self._id
 
+    def focus(self) -> None:
+        """Give the window the keyboard focus, asking until the server says it has it
+        (``windowfocus --sync`` can wait forever for an event that never comes)."""
+
+        def focused() -> bool:
+            self._run("windowfocus", self.id)
+            return self._run("getwindowfocus").strip() == self.id
+
+        wait_for(focused)
+
     def key(self, name: str) -> None:
-        self._run("windowfocus", "--sync", self.id)
+        self.focus()
         self._run("key", name)
 
     def click(self, u: float, v: float) -> None:
@@ -276,6 +286,9 @@ def pick_while(script: Callable[[], None], gui: TaskGUI, abort: threading.Event)
     done = drive(script, abort)
     try:
         selection = gui.pick()
+    except TimeoutError:
+        done.result(timeout=TIMEOUT)  # the user's failure, if it was theirs, says more
+        raise
     finally:
         gui.close()
     done.result(timeout=TIMEOUT)

@@ -600,6 +600,87 @@ def test_ros_camera_keeps_frames_for_a_consumer_that_falls_behind(ros_node: None
     assert camera.read().rgb[0, 0, 0] == 10  # read: the newest
 
 
+class _SlowTracker:
+    """A point tracker that takes ``seconds`` per frame (a machine too slow for the frame rate)
+    and notes the number each frame carries in its pixels."""
+
+    def __init__(self, seconds: float):
+        self.seconds, self.seen = seconds, []
+
+    def initialize(self, frame, region: np.ndarray) -> None:  # noqa: ANN001
+        self.point = np.asarray(region, float).reshape(1, 2)
+
+    reinitialize = initialize
+
+    def update(self, frame):  # noqa: ANN001, ANN201
+        from uvs.protocols import TrackState
+
+        time.sleep(self.seconds)
+        self.seen.append(int(frame.rgb[0, 0, 0]))
+        return TrackState(self.point, self.point[0], True, 1.0)
+
+
+MEASURES = 15  # measurements 0.1 s apart: the in-order tracker falls over 1 s behind long before
+
+
+@pytest.mark.parametrize("backlog", [0.25, np.inf])
+def test_a_tracker_slower_than_the_camera_skips_ahead(ros_node: None, backlog: float) -> None:
+    """A tracker five times slower than the frames skips to newer frames (in order, never more
+    than ``max_backlog`` behind) and stays current; one that must take every frame falls
+    further behind with each and is lost once ``stale_after`` behind."""
+    import threading
+
+    from uvs.geometry import Intrinsics
+    from uvs.protocols import FeatureLost, Frame
+    from uvs.ros.camera_topics import CameraPublisher, RosCamera
+    from uvs.ros.uvs_node import LiveFeatures
+
+    topic = f"/slow_{'skips' if np.isfinite(backlog) else 'in_order'}"
+    publisher = CameraPublisher(topic)
+    intrinsics = Intrinsics(100.0, 100.0, 31.5, 23.5, 64, 48)
+    pumping = threading.Event()
+    pumping.set()
+
+    def pump() -> None:  # numbered frames at 30 Hz
+        i = 0
+        while pumping.is_set():
+            publisher.publish(Frame(np.full((48, 64, 3), i % 256, np.uint8), None, 0.0, intrinsics))
+            i += 1
+            time.sleep(1 / 30)
+
+    thread = threading.Thread(target=pump, daemon=True)
+    thread.start()
+    tracker = _SlowTracker(0.15)
+    try:
+        camera = RosCamera(topic, depth=False, timeout=10.0, stale_after=1.0)
+        features = LiveFeatures(
+            camera, tracker, depth=False, topic=topic + "/point", max_backlog=backlog
+        )
+        features.start(np.array([30.0, 20.0]))
+        measured, lost = 0, None
+        try:
+            while measured < MEASURES and lost is None:
+                try:
+                    features.measure()
+                    measured += 1
+                except FeatureLost as exc:
+                    lost = exc
+                time.sleep(0.1)
+        finally:
+            features.close()
+    finally:
+        pumping.clear()
+        thread.join()
+    seen = tracker.seen
+    assert np.all(np.diff(seen) % 256 > 0)  # in order
+    if np.isfinite(backlog):
+        assert lost is None
+        assert features.skipped > 0 and max(np.diff(seen) % 256) > 1
+    else:
+        assert features.skipped == 0 and set(np.diff(seen) % 256) == {1}
+        assert "the tracker fell over 1.0 s behind" in str(lost)
+
+
 def test_sim_camera_never_skips_a_frame_of_simulated_time(ros_node: None) -> None:
     """One frame per 1/rate s of simulated time even at a rate the renderer cannot keep up
     with in real time: the simulation waits for a due frame (and runs slower)."""

@@ -201,6 +201,11 @@ class RosCamera:
         with self._lock:
             return self._colors[-1][1]
 
+    def frames_between(self, after: float, until: float) -> int:
+        """How many kept frames are stamped after ``after`` and before ``until``."""
+        with self._lock:
+            return sum(after < c[1] < until for c in self._colors)
+
     def next_frame(self, after: float | None, timeout: float) -> Frame | None:
         """The oldest kept frame stamped after ``after`` (None: the newest frame), waiting up to
         ``timeout`` s for one; None if none came."""

@@ -50,25 +50,35 @@ TARGET_TOPIC = "/uvs/tracked_target"  # a target region's tracked centre (GUI pi
 STOPS = (Fault, FeatureLost)
 SHOW = 0.02  # s of the arm's clock between two looks for a newly tracked frame in the GUI
 POLL = 0.05  # s of wall time between two looks at the simulated clock while tracking catches up
+MAX_BACKLOG = 0.25  # s of stamps a tracker may be behind the newest frame before it skips ahead
 
 
 class LiveFeatures:
     """:class:`TrackedFeatures` of one ROS camera, tracked in a thread on every frame, in order.
 
-    A tracker that falls behind (CPU load) catches up on the camera's kept frames instead of
-    skipping to the newest: between skipped frames the region can move too far to follow.
-    :meth:`measure` waits until every frame that had arrived when it was called is tracked, so a
-    measurement is as recent as the arm's state; a tracker more than ``camera.stale_after`` s
-    behind (of ROS time on simulated time) is :class:`FeatureLost`.
+    A tracker that falls a little behind (a busy moment) catches up on the camera's kept frames
+    in order: between skipped frames the region moves further. One more than ``max_backlog`` s
+    of stamps behind the newest frame (a machine too slow for the frame rate) skips to the
+    newest (``skipped`` counts the frames it left out; a tracker that then loses the region
+    re-detects it while the servo waits). :meth:`measure` waits until every frame that had
+    arrived when it was called is tracked, so a measurement is as recent as the arm's state; a
+    tracker more than ``camera.stale_after`` s behind (of ROS time on simulated time) is
+    :class:`FeatureLost`.
     """
 
     def __init__(
-        self, camera: RosCamera, tracker: Tracker, *, depth: bool, topic: str = POINT_TOPIC
+        self,
+        camera: RosCamera,
+        tracker: Tracker,
+        *,
+        depth: bool,
+        topic: str = POINT_TOPIC,
+        max_backlog: float = MAX_BACKLOG,
     ):
         rospy = self._rospy = import_ros("rospy")
         from geometry_msgs.msg import PointStamped
 
-        self.camera = camera
+        self.camera, self.max_backlog, self.skipped = camera, max_backlog, 0
         self.tracked = TrackedFeatures([camera.intrinsics], [tracker], depth=depth)
         self.layout, self.size = self.tracked.layout, self.tracked.size
         self._msg = PointStamped()
@@ -105,7 +115,7 @@ class LiveFeatures:
 
     def _run(self) -> None:
         while not self._stop.is_set():
-            frame = self.camera.next_frame(self._stamp, timeout=0.1)
+            frame = self._next()
             if frame is None:
                 continue  # stale frames: ``measure`` raises StaleFrames
             with self._lock:
@@ -118,6 +128,19 @@ class LiveFeatures:
                 frame, state = self.tracked.latest(0)
                 self._lock.notify_all()
             self._publish(state, frame)
+
+    def _next(self) -> Frame | None:
+        """The next frame to track: the oldest untracked one, or the newest when the oldest is
+        over ``max_backlog`` s behind it."""
+        frame = self.camera.next_frame(self._stamp, timeout=0.1)
+        if frame is None or self.camera.newest_stamp() - frame.stamp <= self.max_backlog:
+            return frame
+        newest = self.camera.next_frame(None, 0.0)
+        skipped = self.camera.frames_between(self._stamp, newest.stamp)
+        if self.skipped == 0:
+            log.warning("the tracker fell behind %s: skipping to newer frames", self.camera.topic)
+        self.skipped += skipped
+        return newest
 
     def latest(self, newer_than: float | None, timeout: float) -> tuple[Frame, TrackState] | None:
         """The newest tracked frame and state once one is stamped after ``newer_than`` (None:
@@ -142,6 +165,8 @@ class LiveFeatures:
     def close(self) -> None:
         self._stop.set()
         self._thread.join(timeout=2.0)
+        if self.skipped:
+            log.warning("the tracker skipped %d frames of %s", self.skipped, self.camera.topic)
 
 
 class GuiRun:
