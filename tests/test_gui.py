@@ -639,9 +639,9 @@ def test_uvs_demo_gui_end_to_end(xvfb_display, tmp_path):
         demo.kill()
         log.close()
     out = log_path.read_text()
+    assert demo.returncode == 0, out[-2000:]
     assert target_seen, "no target overlay at the clicked goal"
     (run,) = out_dir.iterdir()
     summary = json.loads((run / "summary.json").read_text())
-    assert demo.returncode == 0, out[-2000:]
     assert summary["success"] and summary["cameras"] == 1 and summary["depth"] is False
     np.testing.assert_allclose(summary["goal"], goal, atol=1.5)  # the clicked pixel

@@ -36,6 +36,11 @@ STARTUP = 90.0  # s: a bound on a node's start (imports, MuJoCo), not an expecta
 # the hold engages), in rad.
 SLACK = {"kinematic": (1e-6, 1e-6, 0.0), "mujoco": (1e-4, 5e-3, 0.01)}
 SETTLE_TIMEOUT = 20.0  # s of wall time: generous, a loaded machine slows the simulated node
+# Flags for the end-to-end runs that are about reaching, not about the watchdogs: on a loaded
+# 2-core machine (other tests, Xvfb, the MuJoCo node) the processes can stall past the default
+# data-age and frozen-feature limits.
+LOADED = ["--set", "safety.stale_after=2", "--set", "safety.frozen_after=4"]
+RUN_TIMEOUT = 600.0  # s of wall time for a whole end-to-end reach: a bound, not an expectation
 
 
 def _settled(client, timeout: float = SETTLE_TIMEOUT) -> np.ndarray:  # noqa: ANN001
@@ -633,7 +638,7 @@ def test_a_tracker_slower_than_the_camera_skips_ahead(ros_node: None, backlog: f
     from uvs.geometry import Intrinsics
     from uvs.protocols import FeatureLost, Frame
     from uvs.ros.camera_topics import CameraPublisher, RosCamera
-    from uvs.ros.uvs_node import LiveFeatures
+    from uvs.ros.live_features import LiveFeatures
 
     topic = f"/slow_{'skips' if np.isfinite(backlog) else 'in_order'}"
     publisher = CameraPublisher(topic)

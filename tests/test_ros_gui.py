@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from conftest import missing_dependency
 from test_gui import TIMEOUT, Xdo, wait_for
-from test_ros import stop_node
+from test_ros import LOADED, RUN_TIMEOUT, stop_node
 
 from uvs.interface.gui import PANEL_HEIGHT
 from uvs.ros.env import RosUnavailable, import_ros
@@ -37,7 +37,6 @@ if render_problem():  # pragma: no cover
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 WINDOW = "uvs ros servo: camera /camera"
-RUN_TIMEOUT = 240.0  # s for a whole reach; generous on purpose
 STILL = 2e-3  # rad: a held MuJoCo joint (PID) moves far less; a moving one far more
 
 WATCH = """
@@ -86,11 +85,6 @@ def ros_home(tmp_path: Path) -> Path:
     home = tmp_path / "ros"
     home.mkdir()
     return home
-
-
-# The GUI tests are about picking, pausing and reaching: on a loaded 2-core machine (the suite's
-# other worker, the MuJoCo node, Xvfb) the tracker can stall past the default watchdog limits.
-LOADED = ["--stale-after", "2", "--set", "safety.frozen_after=4"]
 
 
 def _watch(env: dict[str, str], path: Path) -> subprocess.Popen:

@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 import yaml
 from conftest import missing_dependency, needs
+from test_ros import LOADED, RUN_TIMEOUT
 
 from uvs.errors import validated
 from uvs.ros.env import RosUnavailable, import_ros
@@ -117,11 +118,11 @@ def test_roslaunch_runs_the_uvs_node_to_the_goal(tmp_path: Path) -> None:
         system.start_master()
         system.start_uvs("sim-wam", ["sim-wam"])
         done = subprocess.run(
-            ["roslaunch", "uvs_ros", "uvs.launch", f"args:=--out {out}"],
+            ["roslaunch", "uvs_ros", "uvs.launch", f"args:=--out {out} {' '.join(LOADED)}"],
             env={**_env(system, tmp_path), "ROS_HOME": str(tmp_path / "ros_home")},
             capture_output=True,
             text=True,
-            timeout=300,
+            timeout=RUN_TIMEOUT,
         )
     text = done.stdout.replace("\r", "\n")
     assert "uvs ros servo: reached" in text, text[-3000:] + done.stderr[-2000:]

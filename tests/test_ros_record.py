@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 from conftest import missing_dependency
+from test_ros import LOADED, RUN_TIMEOUT
 
 from uvs.ros.env import RosUnavailable, import_ros
 
@@ -45,8 +46,8 @@ def test_ros_servo_writes_the_run_folder_and_publishes_the_overlay(tmp_path: Pat
         listener = subprocess.Popen(
             [sys.executable, "-c", LISTENER], env=system.env, stdout=subprocess.PIPE, text=True
         )
-        servo = system.start_uvs("servo", ["servo", "--out", str(out)], subprocess.PIPE)
-        text, _ = servo.communicate(timeout=300)
+        servo = system.start_uvs("servo", ["servo", "--out", str(out), *LOADED], subprocess.PIPE)
+        text, _ = servo.communicate(timeout=RUN_TIMEOUT)
         seen, _ = listener.communicate(timeout=60)
     text = text.decode().replace("\r", "\n")
     assert servo.returncode == 0, text[-3000:]

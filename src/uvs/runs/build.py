@@ -197,58 +197,23 @@ def _track(
     return tracked
 
 
-def _ros(config: RunConfig, task: Task | None) -> Run:
-    from uvs.ros.uvs_node import UvsSettings, connect
-
-    settings = UvsSettings(
-        robot_name=config.arm.robot,
-        joints=tuple(j - 1 for j in config.active_joints),
-        wam_namespace=config.ros.wam_namespace,
-        camera_namespace=config.ros.camera_namespace,
-        tracker=config.tracker.name,
-        depth=config.depth,
-        task=task
-        or (None if config.ros.region is None else Task([config.ros.region], config.target)),
-        gui=config.gui,
-        stale_after=config.safety.stale_after,
-        connect_timeout=config.ros.connect_timeout,
-    )
-    session = connect(settings)
-    run = Run(
-        config,
-        session.arm,
-        session.features,
-        session.features.layout,
-        session.goal,
-        session.arm.clock,
-        f"{config.arm.robot} joints {config.active_joints} on {config.ros.wam_namespace}, "
-        f"camera {config.ros.camera_namespace}, tracker {config.tracker.name}",
-        target=session.target,
-        tracked=session.features.tracked,
-        observers=[] if session.view is None else [session.view],
-        closers=[session.close],
-    )
-    if session.view is not None:
-        session.view.gui.stop = run.stop
-    return run
+def _node_settings(config: RunConfig, task: Task | None) -> dict:
+    """What the ROS 1 and ROS 2 UVS nodes take alike: the arm's joints (0-based), the tracker,
+    the task (given, from ``ros.region`` and the target, or None: the simulated system's)."""
+    if task is None and config.ros.region is not None:
+        task = Task([config.ros.region], config.target)
+    return {
+        "robot_name": config.arm.robot,
+        "joints": tuple(j - 1 for j in config.active_joints),
+        "tracker": config.tracker.name,
+        "depth": config.depth,
+        "task": task,
+        "stale_after": config.safety.stale_after,
+    }
 
 
-def _ros2(config: RunConfig, task: Task | None) -> Run:
-    from uvs.ros2.node import Ros2Settings, connect
-
-    settings = Ros2Settings(
-        config.arm.robot,
-        tuple(j - 1 for j in config.active_joints),
-        preset=config.ros2.preset,
-        camera_namespace=config.ros2.camera_namespace,
-        tracker=config.tracker.name,
-        depth=config.depth,
-        task=task
-        or (None if config.ros.region is None else Task([config.ros.region], config.target)),
-        stale_after=config.safety.stale_after,
-        connect_timeout=config.ros2.connect_timeout,
-    )
-    session = connect(settings, config.ros2.domain, config.ros2.use_sim_time)
+def _session_run(config: RunConfig, session, where: str, **extra) -> Run:  # noqa: ANN001
+    """The run of a connected UVS node's ``session`` (ROS 1 or 2)."""
     return Run(
         config,
         session.arm,
@@ -256,8 +221,42 @@ def _ros2(config: RunConfig, task: Task | None) -> Run:
         session.features.layout,
         session.goal,
         session.arm.clock,
-        f"{config.arm.robot} joints {config.active_joints} over ROS 2, camera "
-        f"{config.ros2.camera_namespace}, tracker {config.tracker.name}",
+        f"{config.arm.robot} joints {config.active_joints} {where}, tracker {config.tracker.name}",
         tracked=session.features.tracked,
         closers=[session.close],
+        **extra,
     )
+
+
+def _ros(config: RunConfig, task: Task | None) -> Run:
+    from uvs.ros.uvs_node import UvsSettings, connect
+
+    settings = UvsSettings(
+        **_node_settings(config, task),
+        wam_namespace=config.ros.wam_namespace,
+        camera_namespace=config.ros.camera_namespace,
+        gui=config.gui,
+        connect_timeout=config.ros.connect_timeout,
+    )
+    session = connect(settings)
+    where = f"on {config.ros.wam_namespace}, camera {config.ros.camera_namespace}"
+    view = session.view
+    run = _session_run(
+        config, session, where, target=session.target, observers=[] if view is None else [view]
+    )
+    if view is not None:
+        view.gui.stop = run.stop
+    return run
+
+
+def _ros2(config: RunConfig, task: Task | None) -> Run:
+    from uvs.ros2.node import Ros2Settings, connect
+
+    settings = Ros2Settings(
+        **_node_settings(config, task),
+        preset=config.ros2.preset,
+        camera_namespace=config.ros2.camera_namespace,
+        connect_timeout=config.ros2.connect_timeout,
+    )
+    session = connect(settings, config.ros2.domain, config.ros2.use_sim_time)
+    return _session_run(config, session, f"over ROS 2, camera {config.ros2.camera_namespace}")
