@@ -74,6 +74,13 @@ def test_up_refuses_a_port_in_use(tmp_path: Path) -> None:
     assert done.returncode == 2 and "in use" in done.stderr
 
 
+def test_up_checks_the_uvs_nodes_settings_before_starting_anything(tmp_path: Path) -> None:
+    home = tmp_path / "home"
+    done = _uvs("up", "--ros-home", str(home), "--set", "safety.max_step=-1", env=_cache(tmp_path))
+    assert done.returncode == 2 and "safety.max_step=-1 is invalid" in done.stderr
+    assert not home.exists()  # no master, no node: nothing was started
+
+
 @pytest.mark.slow
 def test_uvs_ros_up_reaches_the_target(tmp_path: Path) -> None:
     """Master, MuJoCo wam_node + camera, UVS node (esm on the camera topics): a 3-DOF reach."""

@@ -9,7 +9,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from uvs.cli.options import SEED, HelpFormatter, Number, OutputPath
+from uvs.cli.options import SEED, HelpFormatter, Number, OutputPath, add_set
 from uvs.cli.ros_options import (
     ADDRESS_HELP,
     address,
@@ -79,7 +79,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "up",
         help="the whole simulated system on loopback: rosmaster, sim wam_node + camera, UVS node",
         epilog="examples:\n  uvs ros up\n  uvs ros up --gui --tracker lmes\n"
-        "  uvs ros up --no-servo --port 0",
+        "  uvs ros up --no-servo --port 0\n  uvs ros up --set servo.mode=position",
         formatter_class=HelpFormatter,
     )
     up.add_argument(
@@ -109,6 +109,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     _real_time_flag(up)
     up.add_argument("--duration", type=DURATION, default=None, help="stop after SECONDS")
+    add_set(up)  # the UVS node's run configuration (checked before anything starts)
     up.set_defaults(func=run_up)
 
 
@@ -174,10 +175,13 @@ def run_sim_wam(args: argparse.Namespace) -> int:
 
 
 def run_up(args: argparse.Namespace) -> int:
+    from uvs.cli.options import overrides
     from uvs.ros.launch import RosSystem, free_port
+    from uvs.runs.config import load_config
     from uvs.tracking import make_tracker
 
     make_tracker(args.tracker)
+    load_config(None, {**overrides(args), "world": "ros"})  # the UVS node's --set, checked now
     if args.gui:
         check_display()
     try:
@@ -209,6 +213,7 @@ def _up(system, args: argparse.Namespace, deadline: float | None) -> int:  # noq
     if args.servo:
         servo = ["servo", "--tracker", args.tracker] + (["--gui"] if args.gui else [])
         servo += [] if args.out is None else ["--out", str(args.out)]
+        servo += [arg for pair in args.overrides for arg in ("--set", pair)]
         nodes["servo"] = system.start_uvs("servo", servo, sys.stdout)
         ready = "/uvs/tracked_point"  # advertised once the UVS node has its camera
     shown = False
