@@ -3,7 +3,9 @@ simulated system).
 
 Joint states come from ``/joint_states`` (picked by name, in any order; other joints ignored).
 Velocities go to a ``JointGroupVelocityController`` (``/<velocity>/commands``), streamed at
-``rate`` Hz while a command holds and zeros on stop; positions go to a
+``rate`` Hz of wall time while a command holds (by a thread of the client's own, not an rclpy
+timer: every executor wake costs the process ~0.3 ms of Python under the GIL, which the servo
+thread's wake-ups then wait on) and zeros on stop; positions go to a
 ``joint_trajectory_controller`` (one point, reached in a time set by the joint speed limits) or a
 forward position controller. Forward controllers never time out by themselves, so the client's
 watchdog sends zeros and ends the stream as soon as its joint states are older than
@@ -127,7 +129,9 @@ class Ros2Arm:
                 )
             time.sleep(0.01)
         self.locked = self._full_positions()
-        self._timer = node.create_timer(1.0 / self.rate, self._stream)
+        self._closed = threading.Event()
+        self._streamer = threading.Thread(target=self._streaming, name="uvs-stream", daemon=True)
+        self._streamer.start()
 
     # --- readings -------------------------------------------------------------------------
     def _on_state(self, msg) -> None:  # noqa: ANN001
@@ -227,8 +231,13 @@ class Ros2Arm:
             self._velocity, self._moving = full, False
             self._send_velocity(full)
 
+    def _streaming(self) -> None:
+        period = 1.0 / self.rate
+        while not self._closed.wait(period):
+            self._stream()
+
     def _stream(self) -> None:
-        """The timer: repeat the held velocity; zeros and no more once the states are stale."""
+        """Repeat the held velocity; zeros and no more once the states are stale."""
         with self._lock:  # publish under the lock: a stop() is never overtaken
             if self._velocity is None:
                 return
@@ -260,9 +269,10 @@ class Ros2Arm:
         """Stop, then leave the graph (the node stays the caller's)."""
         if self._state is not None:
             self.stop()
-        timer = getattr(self, "_timer", None)
-        if timer is not None:
-            self.node.destroy_timer(timer)
+        streamer = getattr(self, "_streamer", None)
+        if streamer is not None:
+            self._closed.set()
+            streamer.join(timeout=1.0)
         for entity in (self._vel_pub, self._pos_pub):
             self.node.destroy_publisher(entity)
         self.node.destroy_subscription(self._sub)
