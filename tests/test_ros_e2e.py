@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 from conftest import missing_dependency
-from test_ros import LOADED, RUN_TIMEOUT
+from test_ros import LOADED, RUN_TIMEOUT, STARTUP
 
 from uvs.ros.env import RosUnavailable, import_ros
 
@@ -79,6 +79,51 @@ def test_up_checks_the_uvs_nodes_settings_before_starting_anything(tmp_path: Pat
     done = _uvs("up", "--ros-home", str(home), "--set", "safety.max_step=-1", env=_cache(tmp_path))
     assert done.returncode == 2 and "safety.max_step=-1 is invalid" in done.stderr
     assert not home.exists()  # no master, no node: nothing was started
+
+
+def _children(pid: int) -> list[int]:
+    """The processes whose parent is ``pid`` (from /proc)."""
+    children = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:  # ended meanwhile
+            continue
+        if int(fields[1]) == pid:
+            children.append(int(stat.parent.name))
+    return children
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"  # a zombie has ended
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="prctl(PR_SET_PDEATHSIG)")
+def test_a_killed_up_takes_its_nodes_along(tmp_path: Path) -> None:
+    """``uvs ros up`` killed (SIGKILL: no clean-up of its own): master and sim node end too."""
+    up = subprocess.Popen(
+        [sys.executable, "-m", "uvs.cli.main", "ros", "up", "--no-servo", "--port", "0"]
+        + ["--ros-home", str(tmp_path)],
+        env={**os.environ, **_cache(tmp_path)},
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    try:
+        deadline = time.monotonic() + STARTUP
+        while len(children := _children(up.pid)) < 2:  # the master, then the sim wam_node
+            assert up.poll() is None and time.monotonic() < deadline, "up did not start its nodes"
+            time.sleep(0.1)
+    finally:
+        up.kill()
+        up.wait()
+    deadline = time.monotonic() + STARTUP
+    while any(map(_alive, children)):
+        assert time.monotonic() < deadline, f"still running: {list(filter(_alive, children))}"
+        time.sleep(0.1)
 
 
 @pytest.mark.slow

@@ -1,7 +1,9 @@
 """The simulated system on one machine: rosmaster, ``uvs ros sim-wam`` and ``uvs ros servo``.
 
 Each runs in its own process (and session, so Ctrl-C reaches only the launcher, which stops them
-in order: the UVS node first, then the wam_node, then the master), stopped by its PID. Everything
+in order: the UVS node first, then the wam_node, then the master), stopped by its PID. On Linux
+a launcher that dies without stopping them (killed) takes them along: each gets SIGTERM, which
+the nodes handle as Ctrl-C. Everything
 binds to ``address`` (127.0.0.1 by default) through ROS_IP / ROS_HOSTNAME. The graph runs on
 the simulation's time: ``/use_sim_time`` is set on the master before any node starts (the
 simulated wam_node publishes ``/clock``).
@@ -9,6 +11,7 @@ simulated wam_node publishes ``/clock``).
 
 from __future__ import annotations
 
+import ctypes
 import logging
 import os
 import signal
@@ -24,6 +27,14 @@ from uvs.ros.env import RosUnavailable, check_master, import_ros
 log = logging.getLogger(__name__)
 
 STOP_TIMEOUT = 5.0  # s per process before it is killed
+PR_SET_PDEATHSIG = 1  # prctl(2): the signal a process gets when its parent dies
+
+
+def _die_with_parent() -> None:
+    """In a new child, before it runs its program: SIGTERM once the thread that started it
+    ends (the launcher's main thread: when the launcher dies), on Linux."""
+    if sys.platform.startswith("linux"):
+        ctypes.CDLL(None).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
 def free_port(address: str = "127.0.0.1") -> int:
@@ -74,6 +85,7 @@ class RosSystem:
                 stdout=output or logfile,
                 stderr=subprocess.STDOUT,
                 start_new_session=True,
+                preexec_fn=_die_with_parent,
             )
         self.processes.append((name, process))
         log.info("started %s (PID %d): %s", name, process.pid, " ".join(argv))
