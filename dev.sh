@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # One entry point for users and CI: creates or reuses .venv, installs uvs, then runs
 #   ./dev.sh demo [ARGS]   the main job (uvs demo); installs uvs[sim,gui]
-#   ./dev.sh test [ARGS]   the whole test suite (pytest; add -m "not slow" to skip end-to-end
-#                          tests, -n auto --dist loadgroup to use every core);
+#   ./dev.sh test [ARGS]   the whole test suite (pytest on every core; add -m "not slow" to skip
+#                          end-to-end tests, -n 0 for one process);
 #                          installs uvs[dev,sim,gui,dynamics]
 #   ./dev.sh uvs ARGS      any uvs command; `./dev.sh uvs dynamics ...` adds the dynamics extra (torch)
 set -euo pipefail
@@ -87,9 +87,9 @@ cmd="${1:-}"
 [ $# -gt 0 ] && shift
 case "$cmd" in
     demo) ensure_venv demo; exec "$VENV/bin/uvs" demo "$@" ;;
-    # in one process: the GUI-over-ROS tests stall under a second worker's load on 2 cores
-    # (faster, on more cores: ./dev.sh test -n auto --dist loadgroup; see tests/conftest.py)
-    test) ensure_venv test; exec "$VENV/bin/python" -m pytest "$@" ;;
+    # one worker per core (pytest-xdist; the ROS 1 files share one: see tests/conftest.py);
+    # -n 0 runs it in one process
+    test) ensure_venv test; exec "$VENV/bin/python" -m pytest -n auto --dist loadgroup "$@" ;;
     uvs)
         if [ "${1:-}" = dynamics ]; then ensure_venv dynamics; else ensure_venv demo; fi
         exec "$VENV/bin/uvs" "$@" ;;
