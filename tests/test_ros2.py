@@ -283,6 +283,50 @@ def test_camera_client_gets_the_simulated_realsense(graph: Graph) -> None:
     assert np.median(np.abs(got.depth[valid] - z) / (0.001 * z**2 + 0.001)) < 2.0
 
 
+def test_a_listener_slower_than_the_camera_gets_newer_frames(graph: Graph) -> None:
+    """A listener five times slower than the frames gets them in order with gaps (the older ones
+    dropped) and never more than the subscription's backlog behind the newest sent."""
+    from uvs.geometry import Intrinsics
+    from uvs.protocols import Frame
+    from uvs.ros2.camera import CameraPublisher, Ros2Camera
+
+    intrinsics = Intrinsics(100.0, 100.0, 31.5, 23.5, 64, 48)
+    publisher = CameraPublisher(graph.node("slow_camera"), "/slow")
+    sent, pumping = [0], threading.Event()
+    pumping.set()
+
+    def pump() -> None:  # numbered frames at 30 Hz
+        while pumping.is_set():
+            n = sent[0] = sent[0] + 1
+            publisher.publish(Frame(np.full((48, 64, 3), n % 256, np.uint8), None, 0.0, intrinsics))
+            time.sleep(1 / 30)
+
+    seen, behind = [], []
+
+    def slow(frame: Frame) -> None:
+        seen.append(int(frame.rgb[0, 0, 0]))
+        behind.append((sent[0] - seen[-1]) % 256)
+        time.sleep(0.15)
+
+    thread = threading.Thread(target=pump, daemon=True)
+    thread.start()
+    camera = None
+    try:
+        camera = Ros2Camera(graph.node("slow_uvs"), "/slow", depth=False, timeout=10.0)
+        camera.listeners.append(slow)
+        assert _wait(lambda: len(seen) >= 20, 60.0), f"{len(seen)} frames in 60 s"
+    finally:
+        pumping.clear()
+        thread.join()
+        if camera is not None:
+            camera.close()
+    steps = np.diff(seen) % 256
+    assert np.all(steps > 0) and steps.max() > 1  # in order, older frames dropped
+    # how many frames were sent after the one the listener gets: about 0.25 s of frames (the
+    # backlog), not the 2 s a publisher keeps; bounded at 0.6 s of frames for a loaded machine
+    assert np.median(behind[5:]) <= 18, behind
+
+
 @pytest.mark.slow
 def test_uvs_ros2_up_reaches(tmp_path: Path) -> None:
     """The simulated system in its own process and the UVS node, on loopback in a private

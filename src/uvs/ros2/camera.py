@@ -28,9 +28,13 @@ log = logging.getLogger(__name__)
 NAMESPACE = "/camera/camera"
 COLOR, COLOR_INFO = "color/image_raw", "color/camera_info"
 DEPTH, DEPTH_INFO = "aligned_depth_to_color/image_raw", "aligned_depth_to_color/camera_info"
-# images kept on both ends (2 s at 30 Hz): a consumer starved on a loaded machine gets them late
-# rather than never (between dropped frames a tracked region can jump too far to follow)
+# images a publisher keeps for its subscribers (2 s at 30 Hz), and colour and depth images
+# waiting for their pair
 QUEUE = 60
+# images a subscriber keeps (0.27 s at 30 Hz): a tracker a little behind catches up in order, one
+# further behind gets newer frames (the older are dropped), so the frames it measures stay
+# current (as the ROS 1 node's, uvs.ros.live_features)
+BACKLOG = 8
 PAIRING = 0.02  # s: colour and depth with stamps this close are one frame
 
 FrameListener = Callable[[Frame], None]
@@ -148,12 +152,12 @@ class Ros2Camera:
         self.unpaired = 0  # colour images dropped without a depth image
         self._want_depth = depth
         self._subs = [
-            node.create_subscription(Image, self.topic, self._on_color, QUEUE),
-            node.create_subscription(CameraInfo, f"{ns}/{COLOR_INFO}", self._on_info, QUEUE),
+            node.create_subscription(Image, self.topic, self._on_color, BACKLOG),
+            node.create_subscription(CameraInfo, f"{ns}/{COLOR_INFO}", self._on_info, BACKLOG),
         ]
         if depth:
             self._subs.append(
-                node.create_subscription(Image, f"{ns}/{DEPTH}", self._on_depth, QUEUE)
+                node.create_subscription(Image, f"{ns}/{DEPTH}", self._on_depth, BACKLOG)
             )
         with self._lock:
             if not self._lock.wait_for(lambda: self._frame is not None, timeout):
