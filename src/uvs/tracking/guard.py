@@ -57,10 +57,8 @@ class FailureDetector:
     change from the last good pose (area ratio beyond ``max_area_change``, a centre jump beyond
     ``max_jump`` sides), too few matching cells (fewer than ``min_vote`` of the voting cells above
     ``cell_ncc``), fewer than ``min_visible`` of the cells voting, or a similarity below
-    ``min_ncc`` or ``drop`` under its running level. A ``partial`` pose (a low-DOF fit that keeps
-    the rest of the last good warp) may have fewer cells voting: it needs ``partial_matched`` of
-    the template's cells voting and matching instead. ``verify`` is the stricter test a
-    re-detected pose must pass (``reacquire_vote``), with no last pose to compare with.
+    ``min_ncc`` or ``drop`` under its running level. ``verify`` is the stricter test a re-detected
+    pose must pass (``reacquire_vote``), with no last pose to compare with.
     """
 
     def __init__(
@@ -72,7 +70,6 @@ class FailureDetector:
         min_vote: float = 0.55,
         reacquire_vote: float = 0.65,
         min_visible: float = 0.3,
-        partial_matched: float = 0.1,
         min_ncc: float = 0.5,
         drop: float = 0.2,
         max_area_change: float = 1.5,
@@ -86,7 +83,6 @@ class FailureDetector:
         self.size, self.n, self.blur_sigma = size, cells, blur_sigma
         self.cell_ncc, self.min_vote, self.reacquire_vote = cell_ncc, min_vote, reacquire_vote
         self.min_visible, self.min_ncc, self.drop = min_visible, min_ncc, drop
-        self.partial_matched = partial_matched
         self.max_area_change, self.max_jump, self.flat = max_area_change, max_jump, flat
         self.occluded_ncc, self.contrast = occluded_ncc, contrast
         unit = (np.arange(cells) + 0.5) / cells - 0.5
@@ -156,9 +152,7 @@ class FailureDetector:
         seen = voting & (ncc > self.occluded_ncc)
         return matched, visible, float(np.mean(ncc[seen])) if seen.any() else 0.0
 
-    def check(
-        self, arr: np.ndarray, corners: np.ndarray, last: np.ndarray, partial: bool = False
-    ) -> str | None:
+    def check(self, arr: np.ndarray, corners: np.ndarray, last: np.ndarray) -> str | None:
         """Why ``corners`` is not the target that was at ``last`` on the previous frame, or None;
         a pose that passes updates the running similarity."""
         problem = self._shape(arr, corners)
@@ -170,7 +164,10 @@ class FailureDetector:
         jump = float(np.linalg.norm(region_center(corners) - region_center(last)))
         if jump > self.max_jump * side_length(last):
             return f"implausible jump of {jump:.0f} px in one frame"
-        return self._appearance(arr, corners, self.min_vote, partial)
+        problem = self._appearance(arr, corners, self.min_vote)
+        if problem is None:
+            return None
+        return problem
 
     def verify(self, arr: np.ndarray, corners: np.ndarray) -> str | None:
         """Why a re-detected pose is not the target, or None (the stricter vote, no history)."""
@@ -191,14 +188,10 @@ class FailureDetector:
             return "the centre left the image"
         return None
 
-    def _appearance(
-        self, arr: np.ndarray, corners: np.ndarray, min_vote: float, partial: bool = False
-    ) -> str | None:
+    def _appearance(self, arr: np.ndarray, corners: np.ndarray, min_vote: float) -> str | None:
         matched, visible, similarity = self.vote(arr, corners)
         self.last_vote = matched
-        if partial and matched * visible < self.partial_matched:
-            return f"only {matched * visible:.0%} of the target's cells in view and matching"
-        if not partial and visible < self.min_visible:
+        if visible < self.min_visible:
             return f"only {visible:.0%} of the target's cells in view"
         if matched < min_vote:
             return f"{matched:.0%} of the cells match the template (< {min_vote:.0%})"

@@ -5,11 +5,7 @@ proposes a pose and the :class:`~.guard.FailureDetector` judges it against the t
 ``initialize``; a rejected pose is never reported: the frame is lost, the state carries the last
 good corners with ``ok`` False and the reason, and the wrapped tracker is put back on the last good
 pose. A rejected pose gets one more fit, from the last good corners moved on by the last frame's
-motion (a fast target may be beyond the search's reach from where it was), and then, with a
-``partial`` tracker, a low-DOF fit (e.g. a translation) from the last good corners that keeps the
-rest of their warp: a target mostly hidden leaves too few cells to fit a homography on, but
-enough to move the last good pose by, and the detector accepts such a pose with fewer of its cells
-in view when those match (``FailureDetector.check(partial=True)``). While lost, each frame
+motion (a fast target may be beyond the search's reach from where it was). While lost, each frame
 first retries from the last good pose, then runs the :mod:`~.redetect` detector over the whole
 frame; a candidate is refined by the wrapped tracker on the same frame and must pass the detector's
 stricter ``verify`` before it is handed back (status "redetected"). Re-detection runs only while
@@ -34,9 +30,8 @@ log = logging.getLogger(__name__)
 
 
 class Recovering:
-    """``tracker`` with failure detection (``detector``), re-detection while lost unless
-    ``redetector`` is None, and a low-DOF fallback fit for 4-corner regions unless ``partial`` is
-    None. Point regions are judged on a ``point_size`` square around them."""
+    """``tracker`` with failure detection (``detector``) and, unless ``redetector`` is None,
+    re-detection while lost. Point regions are judged on a ``point_size`` square around them."""
 
     def __init__(
         self,
@@ -44,9 +39,8 @@ class Recovering:
         detector: FailureDetector | None = None,
         redetector: MatchDetector | KeypointDetector | None = None,
         point_size: float = 40.0,
-        partial: Tracker | None = None,
     ):
-        self.tracker, self.partial = tracker, partial
+        self.tracker = tracker
         self.detector = detector or FailureDetector()
         self.redetector, self.point_size = redetector, point_size
         self.lost: str | None = None  # why the target is lost (None while tracking)
@@ -76,8 +70,6 @@ class Recovering:
         self.detector.remember(arr, quad)
         if self.redetector is not None:
             self.redetector.remember(arr, quad)
-        if self.partial is not None:
-            self.partial.initialize(arr, quad)
 
     def reinitialize(self, frame: Frame | np.ndarray, region: np.ndarray) -> None:
         """Continue from ``region`` in ``frame``, keeping every template (see the protocol)."""
@@ -95,8 +87,6 @@ class Recovering:
         reason = self._judge(arr, state)
         if reason is not None and self._before is not None:
             state, reason = self._predicted(arr, state, reason)
-        if reason is not None and self.partial is not None and len(state.corners) == 4:
-            state, reason = self._partial(arr, state, reason)
         if reason is None:
             self._before, self._good = self._good.corners, state
             return state
@@ -120,21 +110,6 @@ class Recovering:
         retry = self.tracker.update(arr)
         again = self._judge(arr, retry)
         return (retry, None) if again is None else (state, reason)
-
-    def _partial(
-        self, arr: np.ndarray, state: TrackState, reason: str
-    ) -> tuple[TrackState, str | None]:
-        """(state, reason) of the low-DOF fit from the last good corners, or the first ones."""
-        good = self._good.corners
-        self.partial.reinitialize(arr, good)
-        fit = self.partial.update(arr)
-        if not fit.ok or self.detector.check(arr, fit.corners, good, partial=True) is not None:
-            return state, reason
-        try:
-            self.tracker.reinitialize(arr, fit.corners)
-        except ParameterError:
-            return state, reason
-        return fit, None
 
     def _judge(self, arr: np.ndarray, state: TrackState) -> str | None:
         if not state.ok:
