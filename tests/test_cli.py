@@ -144,8 +144,12 @@ def test_main_job_on_the_mujoco_wam_with_real_tracking(tmp_path: Path) -> None:
 
 @pytest.mark.slow
 def test_lost_tracker_ends_the_run_with_a_reason_not_a_trace(tmp_path: Path) -> None:
-    """Seed 7's target is behind the pipe, which hides the tracked face: the tracker loses it."""
-    done = _uvs("demo", "--headless", "--seed", "7", "--out", str(tmp_path))
+    """A pole sweeps across the whole view mid-run and hides the tracked face, and the servo does
+    not wait for it to come back: the run ends with the tracker's loss."""
+    done = _uvs(
+        "demo", "--headless", "--scene", "3dof-near-occluded", "--set", "servo.lost_wait=0",
+        "--out", str(tmp_path),
+    )  # fmt: skip
     assert done.returncode == 1 and "Traceback" not in done.stderr
     (run,) = _run_dirs(tmp_path)
     summary = json.loads((run / "summary.json").read_text())
