@@ -39,36 +39,6 @@ def test_region_depth_is_the_median_inside_the_region():
     assert np.isnan(region_depth(depth, np.array([[5.0, 5.0]])))
 
 
-@pytest.mark.parametrize("hidden", [0.0, 0.5, 0.85])
-def test_region_depth_near_the_last_keeps_the_target_behind_an_occluder(hidden: float):
-    """A tilted face (1.48-1.54 m, sensor noise) with a pipe 0.22 m in front over ``hidden`` of
-    it: near the face's last depth the median is the face's visible part; without, the pipe's
-    once it covers most of the face; near the pipe's depth, the pipe."""
-    rng = np.random.default_rng(3)
-    rows = np.linspace(1.48, 1.54, 40)[:, None] * np.ones((40, 40))
-    face = (rows + rng.normal(0.0, 0.003, rows.shape)).astype(np.float32)
-    cut = round(40 * (1 - hidden))
-    depth = face.copy()
-    depth[cut:] = 1.29 + rng.normal(0.0, 0.003, depth[cut:].shape)
-    corners = np.array([[0.0, 0.0], [39.0, 0.0], [39.0, 39.0], [0.0, 39.0]])
-    mask = np.zeros(depth.shape, np.uint8)
-    cv2.fillConvexPoly(mask, corners.astype(np.int32), 1)
-    seen = mask.astype(bool) & (np.arange(40)[:, None] < cut)
-    z = region_depth(depth, corners, near=1.51)
-    assert z == pytest.approx(np.median(face[seen]), abs=1e-6)
-    if hidden > 0.5:
-        assert region_depth(depth, corners) == pytest.approx(1.29, abs=0.01)
-        assert region_depth(depth, corners, near=1.3) == pytest.approx(1.29, abs=0.01)
-
-
-def test_region_depth_near_ignores_specks():
-    """Surfaces under 5 % of the pixels (flying pixels at an edge) are not a target."""
-    depth = np.full((20, 20), 1.5, np.float32)
-    depth[0, :5] = 0.8  # 5 of 400 pixels
-    corners = np.array([[0.0, 0.0], [19.0, 0.0], [19.0, 19.0], [0.0, 19.0]])
-    assert region_depth(depth, corners, near=0.8) == pytest.approx(1.5)
-
-
 class Failing:
     """A real camera that fails once ``failed`` is set: unplugged (``read`` raises) or with the
     lights out (black frames: the tracker cannot follow)."""

@@ -2,8 +2,7 @@
 
 Frames are pushed: whoever has a new frame (a simulated camera on the clock through
 :class:`CameraFeed`, a ROS subscriber thread) calls :meth:`TrackedFeatures.push`; ``measure``
-returns the latest tracked centres and the depth of the tracked regions (each over the surface
-nearest its last depth: :func:`~uvs.features.depth.region_depth`). Listeners
+returns the latest tracked centres and the depth of the tracked regions. Listeners
 (``subscribe``) see every tracked frame with its state, e.g. the run video.
 
 A tracker that loses its target keeps tracking every frame (it re-detects the target when it is
@@ -49,7 +48,6 @@ class TrackedFeatures:
         self.size = self.layout.size
         self._states: list[TrackState | None] = [None] * len(trackers)
         self._frames: list[Frame | None] = [None] * len(trackers)
-        self._depths: list[float | None] = [None] * len(trackers)  # last measured, per camera
         self._listeners: list[FrameListener] = []
         self.lost: str | None = None  # why the features failed for good (a camera stopped)
         self.clock, self.stale_after = clock, stale_after
@@ -66,7 +64,6 @@ class TrackedFeatures:
             tracker.initialize(frame, np.asarray(region, float))
             self._frames[i] = frame
             self._states[i] = tracker.update(frame)
-        self._depths = [None] * len(self.trackers)
         self.lost = None
 
     def push(self, camera: int, frame: Frame) -> None:
@@ -114,11 +111,9 @@ class TrackedFeatures:
             for i, (frame, state) in enumerate(zip(self._frames, self._states, strict=True)):
                 if frame.depth is None:
                     raise FeatureLost(f"camera {i} has no depth stream")
-                # over the surface nearest the last depth: an occluder in front is not the target
-                z = region_depth(frame.depth, state.corners, near=self._depths[i])
+                z = region_depth(frame.depth, state.corners)
                 if not np.isfinite(z):
                     raise FeatureLost(f"no valid depth at the tracked point in camera {i}")
-                self._depths[i] = z
                 depths.append(np.array([z]))
         return self.layout.stack(uv, depths)
 
