@@ -184,7 +184,6 @@ class Xdo:
         if self._id is None:
             ids = wait_for(lambda: self._run("search", "--onlyvisible", "--name", self.name))
             self._id = ids.split()[0]
-            self.focus()
         return self._id
 
     def focus(self) -> None:

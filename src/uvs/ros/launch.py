@@ -3,10 +3,9 @@
 Each runs in its own process (and session, so Ctrl-C reaches only the launcher, which stops them
 in order: the UVS node first, then the wam_node, then the master), stopped by its PID. On Linux
 a launcher that dies without stopping them (killed) takes them along: each gets SIGTERM, which
-the nodes handle as Ctrl-C. Everything
-binds to ``address`` (127.0.0.1 by default) through ROS_IP / ROS_HOSTNAME. The graph runs on
-the simulation's time: ``/use_sim_time`` is set on the master before any node starts (the
-simulated wam_node publishes ``/clock``).
+the nodes handle as Ctrl-C. Everything binds to ``address`` (127.0.0.1 by default) through
+ROS_IP / ROS_HOSTNAME. The graph runs on the simulation's time: ``/use_sim_time`` is set on the
+master before any node starts (the simulated wam_node publishes ``/clock``).
 """
 
 from __future__ import annotations

@@ -103,16 +103,14 @@ class LiveFeatures:
 
     def _next(self) -> Frame | None:
         """The next frame to track: the oldest untracked one, or the newest when the oldest is
-        over ``max_backlog`` s behind it."""
-        frame = self.camera.next_frame(self._stamp, timeout=0.1)
-        if frame is None or self.camera.newest_stamp() - frame.stamp <= self.max_backlog:
-            return frame
-        newest = self.camera.next_frame(None, 0.0)
-        skipped = self.camera.frames_between(self._stamp, newest.stamp)
+        over ``max_backlog`` s behind it (only the frame taken is copied out of the camera)."""
+        newest = self.camera.newest_stamp()
+        if not self.camera.frames_between(self._stamp, newest - self.max_backlog):
+            return self.camera.next_frame(self._stamp, timeout=0.1)
         if self.skipped == 0:
             log.warning("the tracker fell behind %s: skipping to newer frames", self.camera.topic)
-        self.skipped += skipped
-        return newest
+        self.skipped += self.camera.frames_between(self._stamp, newest)
+        return self.camera.next_frame(None, 0.0)
 
     def latest(self, newer_than: float | None, timeout: float) -> tuple[Frame, TrackState] | None:
         """The newest tracked frame and state once one is stamped after ``newer_than`` (None:
