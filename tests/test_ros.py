@@ -645,7 +645,7 @@ def test_a_tracker_slower_than_the_camera_skips_ahead(ros_node: None, backlog: f
     from uvs.ros.live_features import LiveFeatures
 
     topic = f"/slow_{'skips' if np.isfinite(backlog) else 'in_order'}"
-    publisher = CameraPublisher(topic)
+    publisher = CameraPublisher(topic, queue=3000)
     intrinsics = Intrinsics(100.0, 100.0, 31.5, 23.5, 64, 48)
     pumping = threading.Event()
     pumping.set()
@@ -661,7 +661,8 @@ def test_a_tracker_slower_than_the_camera_skips_ahead(ros_node: None, backlog: f
     thread.start()
     tracker = _SlowTracker(0.15)
     try:
-        camera = RosCamera(topic, depth=False, timeout=10.0, stale_after=1.0)
+        # buffers the test cannot fill (here and above): a dropped frame would look like a skip
+        camera = RosCamera(topic, depth=False, timeout=10.0, stale_after=1.0, buffer=3000)
         features = LiveFeatures(
             camera, tracker, depth=False, topic=topic + "/point", max_backlog=backlog
         )
