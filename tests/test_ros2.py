@@ -225,6 +225,55 @@ def test_stale_joint_states_make_the_client_hold(system, graph: Graph) -> None: 
     sim.publishing.set()
 
 
+def test_refused_joint_states_look_stale(system, graph: Graph) -> None:  # noqa: ANN001
+    """States the client refuses (NaN) are no news: it holds the arm once the last good one is
+    stale_after old, and says why."""
+    _sim_arm, sim, arm = system
+    commands = []
+    node = graph.node("refused_probe")
+    node.create_subscription(
+        Float64MultiArray,
+        "/forward_velocity_controller/commands",
+        lambda m: commands.append(list(m.data)),
+        100,
+    )
+    bad = node.create_publisher(JointState, "/joint_states", 10)
+    arm.command_velocity(np.array([0.05, 0.0, 0.0]))
+    assert _wait(lambda: len(commands) > 3, 5.0)
+    sim.publishing.clear()
+    names = [f"wam_j{i}" for i in range(1, 8)]
+    stop = time.monotonic() + 10.0
+    while any(commands[-1]) and time.monotonic() < stop:
+        bad.publish(JointState(name=names, position=[float("nan")] * 7))
+        time.sleep(0.01)
+    assert not any(commands[-1])  # zeros: the stream ended
+    with pytest.raises(StaleData, match="refused: position"):
+        arm.joint_positions()
+    sim.publishing.set()
+
+
+def test_a_polled_subscription_takes_the_newest_message_with_its_arrival(graph: Graph) -> None:
+    """Only the newest message is kept; its arrival is its reception, not the take; a message
+    is taken once; the spinning node never runs the subscription's callback (it would raise)."""
+    from uvs.ros2.polled import Polled
+
+    sender = graph.node("polled_sender").create_publisher(JointState, "/polled", 10)
+    polled = Polled(graph.node("polled_reader"), JointState, "/polled")
+    try:
+        assert _wait(lambda: sender.get_subscription_count() == 1, 5.0)
+        before = time.monotonic()
+        for i in range(5):
+            sender.publish(JointState(name=[str(i)]))
+        time.sleep(1.0)  # delivered meanwhile (loopback)
+        taking = time.monotonic()
+        msg, arrived = polled.take()
+        assert msg.name == ["4"]
+        assert before - 0.01 < arrived < taking - 0.5
+        assert polled.take() is None
+    finally:
+        polled.close()
+
+
 def test_unknown_joint_names_are_refused(system, graph: Graph) -> None:  # noqa: ANN001
     _sim_arm, sim, _arm = system
     ur = robot("ur5e")

@@ -1,7 +1,9 @@
 """An ``ArmDriver`` over ros2_control's standard interfaces (any arm: UR, Franka, Kinova, the
 simulated system).
 
-Joint states come from ``/joint_states`` (picked by name, in any order; other joints ignored).
+Joint states come from ``/joint_states`` (picked by name, in any order; other joints ignored),
+taken when a reading, a command or the watchdog needs the newest (:class:`~uvs.ros2.polled.Polled`:
+no executor callback per message; a state's age is from its reception by the middleware).
 Velocities go to a ``JointGroupVelocityController`` (``/<velocity>/commands``), streamed at
 ``rate`` Hz of wall time while a command holds (by a thread of the client's own, not an rclpy
 timer: every executor wake costs the process ~0.3 ms of Python under the GIL, which the servo
@@ -32,6 +34,7 @@ from uvs.protocols import JointLimits
 from uvs.robots import RobotDescription
 from uvs.ros2 import inputs
 from uvs.ros2.controllers import Controllers
+from uvs.ros2.polled import Polled
 from uvs.sim.pacing import CLOCK_STALL, FollowedClock
 
 log = logging.getLogger(__name__)
@@ -116,12 +119,12 @@ class Ros2Arm:
         self._velocity: np.ndarray | None = None  # full-length command while streaming
         self._moving = False  # a position command may be under way
         self.refused = inputs.Refusals("/joint_states")
-        self._sub = node.create_subscription(JointState, "/joint_states", self._on_state, 10)
+        self._states = Polled(node, JointState, "/joint_states")
         self._vel_pub = node.create_publisher(Float64MultiArray, controllers.velocity_topic, 10)
         kind = JointTrajectory if controllers.trajectory else Float64MultiArray
         self._pos_pub = node.create_publisher(kind, controllers.position_topic, 10)
         deadline = time.monotonic() + connect_timeout
-        while self._state is None:
+        while not self._connected():
             if time.monotonic() > deadline:
                 self.close()
                 raise StaleData(
@@ -134,17 +137,27 @@ class Ros2Arm:
         self._streamer.start()
 
     # --- readings -------------------------------------------------------------------------
-    def _on_state(self, msg) -> None:  # noqa: ANN001
+    def _take(self) -> None:
+        """Take the newest joint state if one arrived since the last (under the lock)."""
+        taken = self._states.take()
+        if taken is None:
+            return
+        msg, arrived = taken
         try:
             q, qdot = inputs.joint_state(msg, self.controllers.joints)
         except inputs.Refused as exc:
             self.refused(exc)
             return
+        self._state = (arrived, q, qdot)
+
+    def _connected(self) -> bool:
         with self._lock:
-            self._state = (time.monotonic(), q, qdot)
+            self._take()
+            return self._state is not None
 
     def _age(self) -> float:
-        """Seconds since the last accepted joint state (under the lock)."""
+        """Seconds since the newest accepted joint state arrived (under the lock)."""
+        self._take()
         return time.monotonic() - self._state[0]
 
     def _stale(self, age: float) -> StaleData:
@@ -275,4 +288,4 @@ class Ros2Arm:
             streamer.join(timeout=1.0)
         for entity in (self._vel_pub, self._pos_pub):
             self.node.destroy_publisher(entity)
-        self.node.destroy_subscription(self._sub)
+        self._states.close()

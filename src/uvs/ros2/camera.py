@@ -22,6 +22,7 @@ from uvs.geometry import Intrinsics
 from uvs.hardware.messages import millimetres, same_intrinsics
 from uvs.protocols import Frame
 from uvs.ros2 import inputs
+from uvs.ros2.polled import Polled
 
 log = logging.getLogger(__name__)
 
@@ -120,10 +121,12 @@ class Ros2Camera:
     (whichever comes second completes it; frames complete in order); it is kept (the newest,
     for :meth:`read`) and handed to each listener in the subscription's thread, in order.
     Images are taken from the first camera_info on; one whose encoding, bytes or size are wrong
-    is refused, as is a camera_info that differs from the first. Frames are stamped with their
-    header's time (s). A frame is stale ``stale_after`` s after it arrived (wall clock); on a
-    node with ``use_sim_time``, ``stale_after`` s of the node's ROS time after its stamp (a
-    simulation waiting for its camera ages no frame; the arm's clock watches the simulation).
+    is refused, as is a camera_info that differs from the first (the newest camera_info is taken
+    with each image, not handed to a callback: :class:`~uvs.ros2.polled.Polled`). Frames are
+    stamped with their header's time (s). A frame is stale ``stale_after`` s after it arrived
+    (wall clock); on a node with ``use_sim_time``, ``stale_after`` s of the node's ROS time after
+    its stamp (a simulation waiting for its camera ages no frame; the arm's clock watches the
+    simulation).
     """
 
     def __init__(
@@ -151,10 +154,8 @@ class Ros2Camera:
         self._depths: deque[tuple[float, np.ndarray]] = deque(maxlen=QUEUE)
         self.unpaired = 0  # colour images dropped without a depth image
         self._want_depth = depth
-        self._subs = [
-            node.create_subscription(Image, self.topic, self._on_color, BACKLOG),
-            node.create_subscription(CameraInfo, f"{ns}/{COLOR_INFO}", self._on_info, BACKLOG),
-        ]
+        self._info = Polled(node, CameraInfo, f"{ns}/{COLOR_INFO}")
+        self._subs = [node.create_subscription(Image, self.topic, self._on_color, BACKLOG)]
         if depth:
             self._subs.append(
                 node.create_subscription(Image, f"{ns}/{DEPTH}", self._on_depth, BACKLOG)
@@ -167,6 +168,7 @@ class Ros2Camera:
                 )
 
     def _pixels(self, msg, encodings: tuple[str, ...]) -> np.ndarray | None:  # noqa: ANN001
+        self._take_info()
         try:
             if self.intrinsics is None:
                 return None  # taken from the first camera_info on
@@ -219,9 +221,14 @@ class Ros2Camera:
             for listener in self.listeners:
                 listener(frame)
 
-    def _on_info(self, msg) -> None:  # noqa: ANN001
+    def _take_info(self) -> None:
+        """Take the newest camera_info, if one arrived since the last (refused: it differs from
+        the first)."""
+        taken = self._info.take()
+        if taken is None:
+            return
         try:
-            intrinsics = same_intrinsics(self.intrinsics, inputs.intrinsics(msg))
+            intrinsics = same_intrinsics(self.intrinsics, inputs.intrinsics(taken[0]))
         except inputs.Refused as exc:
             self.refused(exc)
             return
@@ -254,3 +261,4 @@ class Ros2Camera:
         for sub in self._subs:
             self.node.destroy_subscription(sub)
         self._subs.clear()
+        self._info.close()
