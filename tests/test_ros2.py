@@ -127,6 +127,23 @@ def test_every_socket_is_on_loopback(graph: Graph) -> None:
     )
 
 
+def test_shared_memory_holds_camera_images(graph: Graph) -> None:
+    """The profile's shared memory segment (mapped by this process) holds several 640x480
+    colour and depth pairs, so images go by shared memory, not in 64 KB datagrams; and user data
+    is not pinned to UDP locators."""
+    from uvs.ros2.env import PROFILE
+
+    graph.node("shm_probe")
+    segments = []
+    for line in Path("/proc/self/maps").read_text().splitlines():
+        if "/dev/shm/fastdds_" in line and "port" not in line:
+            start, end = (int(x, 16) for x in line.split()[0].split("-"))
+            segments.append(end - start)
+    pair = 640 * 480 * 3 + 640 * 480 * 2
+    assert segments and max(segments) >= 8 * pair, segments
+    assert "defaultUnicastLocatorList" not in PROFILE
+
+
 def test_joint_states_are_picked_by_name_in_any_order() -> None:
     msg = JointState(name=["c", "a", "b"], position=[3.0, 1.0, 2.0], velocity=[])
     q, qdot = inputs.joint_state(msg, ["a", "b", "c"])

@@ -3,7 +3,9 @@ per node.
 
 :func:`loopback_environment` gives the variables every process uvs starts gets: a Fast DDS
 profile with only shared memory and UDP bound to 127.0.0.1 (discovery by unicast to 127.0.0.1,
-no multicast), ``ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT`` so rmw_fastrtps keeps that profile
+no multicast; a shared memory segment that holds camera images: a 640x480 image arrives in ~2 ms,
+not the ~13-23 ms of 64 KB datagrams or of Fast DDS's default 512 KB segment),
+``ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT`` so rmw_fastrtps keeps that profile
 (``LOCALHOST`` would add sockets on every interface), and a ``ROS_DOMAIN_ID``.
 """
 
@@ -23,14 +25,20 @@ INSTALL_HINT = (
 PROFILE_NAME = "uvs_fastdds_loopback.xml"
 # the largest participant id discovery probes on 127.0.0.1 (Fast DDS: 4 by default)
 PEERS = 32
+# bytes of a participant's shared memory for messages in flight: ten 640x480 colour and depth
+# pairs (Fast DDS: 512 KB, less than one colour image, which then goes by UDP)
+SHM_SEGMENT = 16 * 2**20
 PROFILE = f"""<?xml version="1.0" encoding="UTF-8"?>
-<!-- uvs: Fast DDS on loopback only (shared memory and UDP on 127.0.0.1, no multicast) -->
+<!-- uvs: Fast DDS on loopback only (shared memory and UDP on 127.0.0.1, no multicast); user
+     data on both transports' locators (shared memory between processes of this host): a
+     UDP-only default locator would send every image in 64 KB datagrams -->
 <dds xmlns="http://www.eprosima.com">
   <profiles>
     <transport_descriptors>
       <transport_descriptor>
         <transport_id>uvs_shm</transport_id>
         <type>SHM</type>
+        <segment_size>{SHM_SEGMENT}</segment_size>
       </transport_descriptor>
       <transport_descriptor>
         <transport_id>uvs_loopback</transport_id>
@@ -54,9 +62,6 @@ PROFILE = f"""<?xml version="1.0" encoding="UTF-8"?>
             <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
           </initialPeersList>
         </builtin>
-        <defaultUnicastLocatorList>
-          <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
-        </defaultUnicastLocatorList>
       </rtps>
     </participant>
   </profiles>
