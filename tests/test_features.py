@@ -39,6 +39,22 @@ def test_region_depth_is_the_median_inside_the_region():
     assert np.isnan(region_depth(depth, np.array([[5.0, 5.0]])))
 
 
+def test_region_depth_leaves_out_an_occluder_in_front_of_where_the_target_is_seen():
+    """A target on a slanted plane (1.50-1.56 m) with a pipe at 1.30 m over 60 % of it: with
+    the points where the tracker saw the target, the median is the target's pixels' (the pipe
+    left out), not the pipe's."""
+    depth = np.tile(np.linspace(1.5, 1.56, 60, dtype=np.float32), (40, 1))
+    depth[16:, :] = 1.3  # the pipe, over the region's lower rows
+    corners = np.array([[10.0, 0.0], [50.0, 0.0], [50.0, 39.0], [10.0, 39.0]])
+    assert region_depth(depth, corners) == pytest.approx(1.3)
+    seen = np.array([[20.0, 5.0], [40.0, 10.0]])  # above the pipe
+    expected = np.median(depth[:16, 10:51])
+    assert region_depth(depth, corners, seen=seen) == pytest.approx(expected, abs=1e-6)
+    # a hand just in front of the target (1 cm) counts as the target, like any other pixel
+    depth[16:, :] = 1.49
+    assert region_depth(depth, corners, seen=seen) == pytest.approx(1.49)
+
+
 class Failing:
     """A real camera that fails once ``failed`` is set: unplugged (``read`` raises) or with the
     lights out (black frames: the tracker cannot follow)."""

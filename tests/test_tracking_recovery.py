@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+import cv2
 import numpy as np
 import pytest
 from occlusion_sequence import corner_error as mean_error
@@ -17,6 +18,7 @@ from uvs.tracking import OPENCV_TRACKERS, SEARCH_METHODS, make_tracker
 from uvs.tracking.guard import FailureDetector
 from uvs.tracking.opencv import BOX_TRACKERS, ECCTracker
 from uvs.tracking.recovering import Recovering
+from uvs.tracking.redetect import MatchDetector
 from uvs.tracking.regions import region_center
 
 
@@ -69,7 +71,9 @@ def test_without_redetection_a_moved_target_stays_lost():
 def test_detector_on_a_labelled_sequence_with_an_occluder():
     """>= 95 % of frames off by > 20 px flagged, <= 2 % of frames within 5 px flagged, and the
     target re-acquired within 5 frames of being >= 70 % visible again."""
-    frames = list(sequence(seed=1, frames=90, bar=(30, 60)))
+    # a slow, wide bar: the target is wholly hidden long enough to drift > 20 px from its last
+    # pose (with a narrower one the tracker keeps what shows and is hardly ever that far off)
+    frames = list(sequence(seed=1, frames=90, bar=(30, 70), bar_width=1.5))
     tracker = make_tracker()
     tracker.initialize(frames[0].rgb, frames[0].corners)
     errors, flagged, visible = [], [], []
@@ -198,3 +202,74 @@ def test_a_fast_target_is_found_from_the_pose_its_motion_predicts():
         state = tracker.update(frame)
         assert state.ok, state.reason
         np.testing.assert_allclose(state.corners, truth)
+
+
+def test_a_target_sliding_behind_a_smooth_occluder_is_tracked_while_enough_shows():
+    """Gravel slides down behind a smooth pipe: once most of it is hidden the low-DOF fit keeps
+    the pose (corners within 2 px, the centre within 1.5 px) and every accepted state says where
+    the target is seen (``seen``: above the pipe only) until under 20 % shows, while a pose 3 px
+    off is rejected. Without the fallback the pose is lost or off sooner."""
+    image = picture("gravel")
+    pipe = slice(250, 480)  # the pipe's top edge: the region's bottom edge on frame 0
+    CELL = 100 / FailureDetector().n  # noqa: N806 (px: a vote cell of the 100 px region)
+
+    def slide(tracker) -> float:  # noqa: ANN001
+        """The least share of the region in view while tracked within the bounds."""
+        tracker.initialize(image, SQUARE)
+        least = 1.0
+        for k in range(1, 50):
+            frame, truth = moved(image, SQUARE, np.full((4, 2), [0.6 * k, 2.0 * k]))
+            state = tracker.update(shaded(frame, pipe))
+            visible = (pipe.start - truth[0, 1]) / (truth[2, 1] - truth[0, 1])
+            if not state.ok or corner_error(state.corners, truth) >= 2.0:
+                return least
+            assert np.linalg.norm(state.center - region_center(truth)) < 1.5
+            assert state.seen is not None and len(state.seen)
+            assert state.seen[:, 1].max() < pipe.start + CELL / 2  # cells straddle the edge
+            if visible < 0.3 and tracker.partial is not None:  # a pose 3 px off is no target
+                off = truth + [3.0, 0.0]
+                assert tracker.detector.check(shaded(frame, pipe), off, truth, True) is not None
+            least = visible
+        return least
+
+    least = slide(make_tracker())
+    bare = make_tracker()
+    bare.partial = None
+    assert least < 0.2 and least < slide(bare) - 0.1
+
+
+def test_a_target_that_turns_slowly_is_judged_against_its_recent_appearance():
+    """The target's texture fades into another one (as shading does when it turns): once the
+    first template no longer passes, a pose that matched it strongly shortly before still
+    vouches for the true pose; a pose 6 px off stays rejected, and a target unlike the first
+    template is rejected however it got there."""
+    image, other = picture("camera").astype(float), picture("coins")[:480, :640].astype(float)
+    other = cv2.resize(other, image.shape[::-1])
+    detector = FailureDetector()
+    detector.remember(image.astype(np.uint8), SQUARE)
+    fresh = FailureDetector()
+    fresh.remember(image.astype(np.uint8), SQUARE)
+    passed_fresh = []
+    for mix in np.linspace(0.0, 0.7, 15):
+        frame = ((1 - mix) * image + mix * other).astype(np.uint8)
+        assert detector.check(frame, SQUARE, SQUARE) is None, mix
+        assert detector.check(frame, SQUARE + [6.0, 0.0], SQUARE) is not None
+        matched, _, _ = fresh.vote(frame, SQUARE)
+        passed_fresh.append(matched >= fresh.min_vote)
+    assert not all(passed_fresh)  # the first template alone rejects the late frames
+    assert detector.check(other.astype(np.uint8), SQUARE, SQUARE) is not None
+
+
+def test_redetection_also_looks_for_the_template_in_its_own_shape():
+    """The last good pose was distorted (a sheared, squashed quad, as a drifting fit leaves
+    it): the target, back in its own shape elsewhere, is found within 3 px; drawn in the last
+    pose's shape only it is not."""
+    image = picture("astronaut")
+    frame, truth = moved(image, SQUARE, np.full((4, 2), [90.0, 60.0]))
+    distorted = SQUARE + [[25.0, 10.0], [-5.0, 30.0], [-30.0, -10.0], [0.0, -30.0]]
+    detector = MatchDetector()
+    detector.remember(image, SQUARE)
+    assert corner_error(detector.detect(frame, distorted), truth) < 3.0
+    detector.shape = distorted - distorted.mean(axis=0)  # as if taken in the distorted shape
+    found = detector.detect(frame, distorted)
+    assert found is None or corner_error(found, truth) > 10.0

@@ -6,7 +6,7 @@ order of ``Arm.active_joints``; the other joints stay locked where the backend h
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -137,6 +137,9 @@ class TrackState:
     score: float  # appearance similarity (higher is better; tracker-specific scale)
     status: str = ""  # "tracking" | "lost" | "redetected" (re-acquired on this frame)
     reason: str = ""  # why the frame was flagged (empty when ok)
+    # (K, 2) pixels where the target's own appearance was matched on this frame, e.g. beside an
+    # occluder (None: the tracker does not know; the whole region)
+    seen: np.ndarray | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
         if not self.status:

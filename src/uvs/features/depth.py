@@ -5,10 +5,19 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+OCCLUDER_GAP = 0.02  # m: a pixel this much nearer than where the target is seen is an occluder
 
-def region_depth(depth: np.ndarray, corners: np.ndarray, radius: int = 3) -> float:
+
+def region_depth(
+    depth: np.ndarray, corners: np.ndarray, radius: int = 3, seen: np.ndarray | None = None
+) -> float:
     """Median valid depth (m) over the tracked region: inside the quadrilateral ``corners``
-    (4, 2), or a (2 radius + 1)^2 window around a point (1, 2); NaN if no pixel is valid."""
+    (4, 2), or a (2 radius + 1)^2 window around a point (1, 2); NaN if no pixel is valid.
+
+    ``seen`` (K, 2) are the pixels where the tracker saw the target itself
+    (:attr:`~uvs.protocols.TrackState.seen`): pixels of the region nearer than the nearest of
+    them by more than ``OCCLUDER_GAP`` plus the depth span they cover (a slanted target reaches
+    nearer where it is hidden) belong to something in front of the target and do not count."""
     h, w = depth.shape
     if len(corners) == 1:
         u, v = np.round(corners[0]).astype(int)
@@ -21,4 +30,11 @@ def region_depth(depth: np.ndarray, corners: np.ndarray, radius: int = 3) -> flo
         cv2.fillConvexPoly(mask, np.round(corners - low).astype(np.int32), 1)
         window = window[mask.astype(bool)]
     valid = window[np.isfinite(window)]
+    if seen is not None and len(seen):
+        u, v = np.clip(np.round(seen).astype(int), 0, [w - 1, h - 1]).T
+        target = depth[v, u]
+        target = target[np.isfinite(target)]
+        if target.size:  # the target may reach as much nearer again as it spans where seen
+            span = float(target.max() - target.min())
+            valid = valid[valid >= target.min() - span - OCCLUDER_GAP]
     return float(np.median(valid)) if valid.size else float("nan")

@@ -111,7 +111,7 @@ class TrackedFeatures:
             for i, (frame, state) in enumerate(zip(self._frames, self._states, strict=True)):
                 if frame.depth is None:
                     raise FeatureLost(f"camera {i} has no depth stream")
-                z = region_depth(frame.depth, state.corners)
+                z = region_depth(frame.depth, state.corners, seen=state.seen)
                 if not np.isfinite(z):
                     raise FeatureLost(f"no valid depth at the tracked point in camera {i}")
                 depths.append(np.array([z]))

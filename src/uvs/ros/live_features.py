@@ -129,7 +129,11 @@ class LiveFeatures:
         msg = self._msg
         msg.header.stamp = self._rospy.Time.from_sec(frame.stamp)
         msg.point.x, msg.point.y = (float(c) for c in state.center)
-        msg.point.z = np.nan if frame.depth is None else region_depth(frame.depth, state.corners)
+        msg.point.z = (
+            np.nan
+            if frame.depth is None
+            else region_depth(frame.depth, state.corners, seen=state.seen)
+        )
         self._pub.publish(msg)
 
     def close(self) -> None:

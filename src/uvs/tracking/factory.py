@@ -27,6 +27,7 @@ OPENCV_TRACKERS = ("lk", "csrt", "kcf", "mosse", "mil", "ecc")
 TRACKERS = SEARCH_METHODS + tuple(ALIASES) + OPENCV_TRACKERS
 # The default tracker, everywhere a tracker name is optional: ESM on ZNCC and a homography.
 DEFAULT_TRACKER, DEFAULT_AM, DEFAULT_SSM = "esm", "ncc", "homography"
+PARTIAL_KEPT = 0.06  # the translation fallback fits on as few as this share of the grid's blocks
 
 
 def _integer(name: str, value: int, low: int, high: int) -> int:
@@ -166,8 +167,9 @@ def make_tracker(
     :class:`RegistrationParams` ``options``, or an OpenCV tracker (lk, csrt, kcf, mosse, mil,
     ecc) with its constructor's options (ECC takes ``ssm`` affine or homography, no ``am``).
 
-    Registration trackers come inside :class:`~.recovering.Recovering`: failure detection always,
-    re-detection while lost unless ``redetect`` is False. OpenCV trackers come bare unless
+    Registration trackers come inside :class:`~.recovering.Recovering`: failure detection and a
+    translation fallback for a mostly hidden target always, re-detection while lost unless
+    ``redetect`` is False. OpenCV trackers come bare unless
     ``redetect`` is True (then wrapped the same way) or False (failure detection only). Options
     a tracker does not use raise :class:`~uvs.errors.ParameterError`.
     """
@@ -195,11 +197,19 @@ def make_tracker(
     search = build_search(name, model, params, np.random.default_rng(params.seed))
     min_score = appearance.min_score if params.min_score is None else params.min_score
     tracker = RegistrationTracker(search, min_score, params.blur_sigma, params.point_size)
-    return _recovering(tracker, True if redetect is None else redetect, params.point_size)
+    # the fallback: ESM on a translation of the last good warp, robust down to PARTIAL_KEPT
+    translation = Model(TRANSLATION, appearance, params.resolution, params.inset)
+    fallback = ESM(translation, params.max_iterations, params.epsilon, True, PARTIAL_KEPT)
+    # no score of its own: the partly hidden patch scores low; the failure detector judges it
+    partial = RegistrationTracker(fallback, -np.inf, params.blur_sigma, params.point_size)
+    return _recovering(tracker, True if redetect is None else redetect, params.point_size, partial)
 
 
-def _recovering(tracker: Tracker, redetect: bool, point_size: float) -> Recovering:
-    return Recovering(tracker, FailureDetector(), MatchDetector() if redetect else None, point_size)
+def _recovering(
+    tracker: Tracker, redetect: bool, point_size: float, partial: Tracker | None = None
+) -> Recovering:
+    redetector = MatchDetector() if redetect else None
+    return Recovering(tracker, FailureDetector(), redetector, point_size, partial)
 
 
 def _opencv_tracker(

@@ -24,6 +24,8 @@ from uvs.tracking.images import grey_float
 from uvs.tracking.regions import region_center, shape_problem
 from uvs.tracking.ssm import quad_homography
 
+FULL_VIEW = 0.9  # this share of the template's cells voting: the target is in full view
+
 
 @dataclass(frozen=True)
 class Appearance:
@@ -70,6 +72,7 @@ class FailureDetector:
         min_vote: float = 0.55,
         reacquire_vote: float = 0.65,
         min_visible: float = 0.3,
+        partial_visible: float = 0.15,
         min_ncc: float = 0.5,
         drop: float = 0.2,
         max_area_change: float = 1.5,
@@ -77,14 +80,16 @@ class FailureDetector:
         flat: float = 0.01,
         occluded_ncc: float = 0.4,
         contrast: float = 0.35,
+        min_original: float = 0.35,
     ):
         if size % cells:
             raise ValueError("size must be a multiple of cells")
         self.size, self.n, self.blur_sigma = size, cells, blur_sigma
         self.cell_ncc, self.min_vote, self.reacquire_vote = cell_ncc, min_vote, reacquire_vote
         self.min_visible, self.min_ncc, self.drop = min_visible, min_ncc, drop
+        self.partial_visible = partial_visible
         self.max_area_change, self.max_jump, self.flat = max_area_change, max_jump, flat
-        self.occluded_ncc, self.contrast = occluded_ncc, contrast
+        self.occluded_ncc, self.contrast, self.min_original = occluded_ncc, contrast, min_original
         unit = (np.arange(cells) + 0.5) / cells - 0.5
         gx, gy = np.meshgrid(unit, unit)
         self._cell_centres = np.stack([gx.ravel(), gy.ravel(), np.ones(cells * cells)])
@@ -93,9 +98,11 @@ class FailureDetector:
             [[pixel, 0, 0.5 * pixel - 0.5], [0, pixel, 0.5 * pixel - 0.5], [0, 0, 1.0]]
         )
         self.template: Appearance | None = None
+        self.recent: Appearance | None = None  # the last pose that matched it strongly
         self.template_area = 0.0
         self.level = 1.0  # running similarity of accepted poses
-        self.last_vote = 1.0
+        self.last_vote = self.last_visible = 1.0
+        self._matched = np.zeros(cells * cells, bool)  # the last vote's matching cells
 
     def appearance(self, arr: np.ndarray, corners: np.ndarray) -> Appearance:
         """The canonical patch of ``arr`` (H, W[, 3]) at ``corners`` (4, 2)."""
@@ -132,29 +139,44 @@ class FailureDetector:
     def remember(self, arr: np.ndarray, corners: np.ndarray) -> None:
         """Take the template at ``corners`` in ``arr``."""
         self.template = self.appearance(arr, corners)
+        self.recent = None
         self.template_area = area(corners)
-        self.level, self.last_vote = 1.0, 1.0
+        self.level = self.last_vote = self.last_visible = 1.0
 
     def vote(self, arr: np.ndarray, corners: np.ndarray) -> tuple[float, float, float]:
         """(fraction of voting cells that match, fraction of template cells voting, similarity)."""
         if self.template is None:
             raise RuntimeError("vote() before remember()")
-        current = self.appearance(arr, corners)
-        ncc = np.mean(current.cells * self.template.cells, axis=1)
+        *vote, self._matched = self._compare(self.appearance(arr, corners), self.template)
+        return tuple(vote)
+
+    def _compare(self, current: Appearance, template: Appearance) -> tuple:
+        """:meth:`vote` of ``current`` against ``template``, and the matching cells."""
+        ncc = np.mean(current.cells * template.cells, axis=1)
         # a cell whose contrast collapsed against the template's is hidden by a smooth occluder
-        hidden = current.spread < self.contrast * self.template.spread
-        voting = self.template.valid & current.valid & ~hidden
+        hidden = current.spread < self.contrast * template.spread
+        voting = template.valid & current.valid & ~hidden
         count = int(voting.sum())
-        matched = float(np.mean(ncc[voting] > self.cell_ncc)) if count else 0.0
-        visible = count / max(int(self.template.valid.sum()), 1)
+        matching = voting & (ncc > self.cell_ncc)
+        matched = float(matching.sum() / count) if count else 0.0
+        visible = count / max(int(template.valid.sum()), 1)
         # the similarity: the mean cell NCC over the voting cells an occluder does not hide
         # (NCC above ``occluded_ncc``), so a correct pose under partial occlusion keeps it
         seen = voting & (ncc > self.occluded_ncc)
-        return matched, visible, float(np.mean(ncc[seen])) if seen.any() else 0.0
+        return matched, visible, float(np.mean(ncc[seen])) if seen.any() else 0.0, matching
 
-    def check(self, arr: np.ndarray, corners: np.ndarray, last: np.ndarray) -> str | None:
+    def matched_points(self, corners: np.ndarray) -> np.ndarray:
+        """(K, 2) image centres, in the region ``corners``, of the cells that matched the
+        template in the last vote: where the target itself is seen, not an occluder."""
+        centres = quad_homography(corners) @ self._cell_centres[:, self._matched]
+        return (centres[:2] / centres[2]).T
+
+    def check(
+        self, arr: np.ndarray, corners: np.ndarray, last: np.ndarray, partial: bool = False
+    ) -> str | None:
         """Why ``corners`` is not the target that was at ``last`` on the previous frame, or None;
-        a pose that passes updates the running similarity."""
+        a pose that passes updates the running similarity. A ``partial`` pose (a low-DOF fit that
+        keeps the rest of the last good warp) may show as little as ``partial_visible``."""
         problem = self._shape(arr, corners)
         if problem is not None:
             return problem
@@ -164,10 +186,8 @@ class FailureDetector:
         jump = float(np.linalg.norm(region_center(corners) - region_center(last)))
         if jump > self.max_jump * side_length(last):
             return f"implausible jump of {jump:.0f} px in one frame"
-        problem = self._appearance(arr, corners, self.min_vote)
-        if problem is None:
-            return None
-        return problem
+        least = self.partial_visible if partial else self.min_visible
+        return self._appearance(arr, corners, self.min_vote, least, adapt=True)
 
     def verify(self, arr: np.ndarray, corners: np.ndarray) -> str | None:
         """Why a re-detected pose is not the target, or None (the stricter vote, no history)."""
@@ -176,7 +196,7 @@ class FailureDetector:
             ratio = area(corners) / max(self.template_area, 1e-9)
             if not 0.1 <= ratio <= 10.0:
                 return f"implausible size x{ratio:.2f} of the template"
-        return problem or self._appearance(arr, corners, self.reacquire_vote)
+        return problem or self._appearance(arr, corners, self.reacquire_vote, self.min_visible)
 
     def _shape(self, arr: np.ndarray, corners: np.ndarray) -> str | None:
         problem = shape_problem(corners)
@@ -188,10 +208,22 @@ class FailureDetector:
             return "the centre left the image"
         return None
 
-    def _appearance(self, arr: np.ndarray, corners: np.ndarray, min_vote: float) -> str | None:
-        matched, visible, similarity = self.vote(arr, corners)
-        self.last_vote = matched
-        if visible < self.min_visible:
+    def _appearance(
+        self,
+        arr: np.ndarray,
+        corners: np.ndarray,
+        min_vote: float,
+        min_visible: float,
+        adapt: bool = False,
+    ) -> str | None:
+        current = self.appearance(arr, corners)
+        vote = original = self._compare(current, self.template)
+        if adapt and self.min_original <= vote[0] < min_vote and self.recent is not None:
+            recent = self._compare(current, self.recent)  # the target turned since it was taken
+            vote = recent if recent[0] >= min_vote else vote
+        matched, visible, similarity, self._matched = vote
+        self.last_vote, self.last_visible = matched, visible
+        if visible < min_visible:
             return f"only {visible:.0%} of the target's cells in view"
         if matched < min_vote:
             return f"{matched:.0%} of the cells match the template (< {min_vote:.0%})"
@@ -199,4 +231,6 @@ class FailureDetector:
         if similarity < floor:
             return f"similarity {similarity:.2f} dropped below {floor:.2f}"
         self.level = 0.9 * self.level + 0.1 * similarity
+        if original[0] >= self.reacquire_vote and original[1] >= FULL_VIEW:
+            self.recent = current  # a strong match in full view: no occluder in it
         return None

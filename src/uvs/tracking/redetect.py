@@ -1,9 +1,10 @@
 """Global re-detection: where is the template in a whole frame? The caller verifies the pose
 (:meth:`.guard.FailureDetector.verify`) and refines it.
 
-- :class:`MatchDetector` (the default): the template, drawn in the last good pose's shape at
-  several scales, matched by normalised cross-correlation (``cv2.matchTemplate``) over the frame
-  shrunk so the target is ~``target`` px wide: a few milliseconds per 640x480 frame.
+- :class:`MatchDetector` (the default): the template, drawn in the last good pose's shape and in
+  its own (the last pose may be distorted) at several scales, matched by normalised
+  cross-correlation (``cv2.matchTemplate``) over the frame shrunk so the target is ~``target``
+  px wide: a few milliseconds per 640x480 frame per shape.
 - :class:`KeypointDetector`: SIFT or ORB keypoints of the template matched anywhere (Lowe's ratio
   test) and a MAGSAC++ homography; handles any rotation and perspective but costs 0.2-0.45 s per
   640x480 frame (SIFT, loaded 2-core machine), and ORB finds too few features on smooth targets
@@ -13,6 +14,8 @@ Both take ``remember(arr, corners)`` and ``detect(arr, last) -> corners | None``
 """
 
 from __future__ import annotations
+
+import itertools
 
 import cv2
 import numpy as np
@@ -91,6 +94,7 @@ class MatchDetector:
     ):
         self.scales, self.target, self.min_score, self.size = scales, target, min_score, size
         self.patch = np.empty((0, 0), np.float32)
+        self.shape = np.zeros((4, 2))  # the template's own corners about their mean
         self.score = 0.0  # of the last detection
 
     def remember(self, arr: np.ndarray, corners: np.ndarray) -> None:
@@ -100,10 +104,11 @@ class MatchDetector:
         K = cv2.getPerspectiveTransform(corners.astype(np.float32), pixels.astype(np.float32))
         grey = grey_uint8(arr).astype(np.float32)
         self.patch = cv2.warpPerspective(grey, K, (self.size, self.size), flags=cv2.INTER_AREA)
+        self.shape = corners - corners.mean(axis=0)
 
     def detect(self, arr: np.ndarray, last: np.ndarray) -> np.ndarray | None:
-        """The best match of the template in the last good pose's shape (``last``) at any place
-        and scale, or None below ``min_score``."""
+        """The best match of the template in the last good pose's shape (``last``) or in the
+        template's own, at any place and scale, or None below ``min_score``."""
         self.score = 0.0
         shape = last - last.mean(axis=0)
         side = float(np.mean(np.linalg.norm(shape - np.roll(shape, 1, axis=0), axis=1)))
@@ -111,8 +116,9 @@ class MatchDetector:
         grey = grey_uint8(arr).astype(np.float32)
         small = cv2.resize(grey, None, fx=shrink, fy=shrink, interpolation=cv2.INTER_AREA)
         unit = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]) * self.size
+        shapes = [shape] if np.allclose(shape, self.shape, atol=1.0) else [shape, self.shape]
         best = None
-        for scale in self.scales:
+        for shape, scale in itertools.product(shapes, self.scales):
             quad = shape * scale * shrink
             low = quad.min(axis=0)
             extent = np.ceil(quad.max(axis=0) - low).astype(int) + 1

@@ -73,7 +73,7 @@ OUTLIERS = 0.05  # weights apply when a block goes or more than this share of th
 # the robust sigma's floor (normalised units): on a frame equal to the template the residuals are
 # all zero, and a zero sigma would cut every point
 SIGMA_FLOOR = 1e-2
-MIN_KEPT = 0.3  # a cut that keeps fewer of the points than this is not applied
+MIN_KEPT = 0.3  # a cut that keeps fewer of the blocks or points than this is not applied
 HOLD = 3e-3  # px^2: once a step moves the corners less than this, the weights are held
 
 
@@ -108,14 +108,21 @@ class IterativeSearch(TemplateSearch):
 
     ``robust``: a plain fit first; only when its residual shows outliers (a block unlike the
     template, more than ``OUTLIERS`` of the points cut, or the patch not aligned) the search runs
-    again from the same start, reweighted against occlusion (see the module).
+    again from the same start, reweighted against occlusion (see the module), on as few as
+    ``min_kept`` of the blocks.
     """
 
     def __init__(
-        self, model: Model, max_iterations: int = 30, epsilon: float = 1e-4, robust: bool = True
+        self,
+        model: Model,
+        max_iterations: int = 30,
+        epsilon: float = 1e-4,
+        robust: bool = True,
+        min_kept: float = MIN_KEPT,
     ):
         super().__init__(model)
         self.max_iterations, self.epsilon, self.robust = max_iterations, epsilon, robust
+        self.min_kept = min_kept
         self.kept: np.ndarray | None = None  # the blocks kept by the last iteration (None: all)
         self.held = False  # the weights stay for the rest of the current search
         self._reweighting = False  # this pass reweights
@@ -163,7 +170,7 @@ class IterativeSearch(TemplateSearch):
     def _cut(self, z: np.ndarray, zt: np.ndarray) -> tuple[np.ndarray | None, np.ndarray | None]:
         """(kept blocks, or None while not aligned; point weights, or None for all points) for
         the residual z - zt: the kept blocks' points within PIXEL_CUT robust sigmas."""
-        kept = block_mask(self.model, z, zt)
+        kept = block_mask(self.model, z, zt, min_kept=self.min_kept)
         if kept is None:
             return None, None
         blocks = kept[self.model.cell_of]
@@ -171,7 +178,7 @@ class IterativeSearch(TemplateSearch):
         sigma = max(1.4826 * float(np.median(r[blocks])), SIGMA_FLOOR)
         keep = blocks & (r < PIXEL_CUT * sigma)
         share = keep.mean()
-        if share < MIN_KEPT or (kept.all() and share >= 1.0 - OUTLIERS):  # too few, or noise
+        if share < self.min_kept or (kept.all() and share >= 1.0 - OUTLIERS):  # too few, or noise
             return kept, None
         return kept, keep.astype(z.dtype)
 
