@@ -15,7 +15,7 @@ from uvs.cli import track
 from uvs.errors import ParameterError
 from uvs.protocols import TrackState
 from uvs.tracking import OPENCV_TRACKERS, SEARCH_METHODS, make_tracker
-from uvs.tracking.guard import FailureDetector
+from uvs.tracking.guard import FailureDetector, distortion
 from uvs.tracking.opencv import BOX_TRACKERS, ECCTracker
 from uvs.tracking.recovering import Recovering
 from uvs.tracking.redetect import MatchDetector
@@ -239,24 +239,25 @@ def test_a_target_sliding_behind_a_smooth_occluder_is_tracked_while_enough_shows
 
 
 def test_a_target_that_turns_slowly_is_judged_against_its_recent_appearance():
-    """The target's texture fades into another one (as shading does when it turns): once the
-    first template no longer passes, a pose that matched it strongly shortly before still
-    vouches for the true pose; a pose 6 px off stays rejected, and a target unlike the first
-    template is rejected however it got there."""
+    """The target's texture fades into another one (as shading does when it turns): where the
+    first template alone would reject the true pose (fewer than ``min_vote`` of its cells match,
+    at least ``min_original`` do), the appearance last matched in full view vouches for it; a
+    pose 6 px off stays rejected, and a target unlike the first template is rejected."""
     image, other = picture("camera").astype(float), picture("coins")[:480, :640].astype(float)
     other = cv2.resize(other, image.shape[::-1])
-    detector = FailureDetector()
+    detector, fresh = FailureDetector(), FailureDetector()
     detector.remember(image.astype(np.uint8), SQUARE)
-    fresh = FailureDetector()
     fresh.remember(image.astype(np.uint8), SQUARE)
-    passed_fresh = []
-    for mix in np.linspace(0.0, 0.7, 15):
+    rescued = 0
+    for mix in np.arange(0.0, 0.7, 0.005):
         frame = ((1 - mix) * image + mix * other).astype(np.uint8)
+        original, _, _ = fresh.vote(frame, SQUARE)
+        if original < detector.min_original:
+            break
         assert detector.check(frame, SQUARE, SQUARE) is None, mix
         assert detector.check(frame, SQUARE + [6.0, 0.0], SQUARE) is not None
-        matched, _, _ = fresh.vote(frame, SQUARE)
-        passed_fresh.append(matched >= fresh.min_vote)
-    assert not all(passed_fresh)  # the first template alone rejects the late frames
+        rescued += original < detector.min_vote
+    assert rescued > 0  # the first template alone rejects some of these frames
     assert detector.check(other.astype(np.uint8), SQUARE, SQUARE) is not None
 
 
@@ -273,3 +274,18 @@ def test_redetection_also_looks_for_the_template_in_its_own_shape():
     detector.shape = distorted - distorted.mean(axis=0)  # as if taken in the distorted shape
     found = detector.detect(frame, distorted)
     assert found is None or corner_error(found, truth) > 10.0
+
+
+def test_a_pose_that_runs_off_into_perspective_in_one_frame_is_rejected():
+    """A fit whose far corners ran off in one frame (its centre about right) is no
+    frame-to-frame motion of a plane; a turn of a few degrees, a zoom and a rotation are."""
+    image = picture("camera")
+    detector = FailureDetector()
+    detector.remember(image, SQUARE)
+    bent = SQUARE + [[5.0, 3.0], [-7.0, -3.0], [20.0, 22.0], [-12.0, 18.0]]
+    assert "shape" in detector.check(image, bent, SQUARE)
+    turned = SQUARE + [[0.0, 0.0], [0.0, -2.0], [0.0, 2.0], [0.0, 0.0]]  # a small turn
+    assert distortion(SQUARE, turned) < 0.03
+    centre = SQUARE.mean(axis=0)
+    spun = (SQUARE - centre) @ np.array([[0.98, 0.2], [-0.2, 0.98]]) * 1.2 + centre + 4.0
+    assert distortion(SQUARE, spun) < 1e-9

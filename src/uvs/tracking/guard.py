@@ -47,6 +47,17 @@ def side_length(corners: np.ndarray) -> float:
     return float(np.mean(np.linalg.norm(corners - np.roll(corners, 1, axis=0), axis=1)))
 
 
+def distortion(before: np.ndarray, after: np.ndarray) -> float:
+    """How far a quadrilateral (4, 2) changed shape: the largest corner distance left after the
+    best similarity transform (scale, rotation, shift) from ``before`` onto ``after``, in mean
+    sides of ``before``. A frame-to-frame motion of a tracked plane stays within a few per cent;
+    a fit that runs off into perspective does not."""
+    a = (before - before.mean(axis=0)) @ [1, 1j]
+    b = (after - after.mean(axis=0)) @ [1, 1j]
+    similarity = (np.conj(a) @ b) / max(float(np.real(np.conj(a) @ a)), 1e-12)
+    return float(np.abs(similarity * a - b).max()) / max(side_length(before), 1e-9)
+
+
 def area(corners: np.ndarray) -> float:
     x, y = corners[:, 0], corners[:, 1]
     return 0.5 * abs(float(x @ np.roll(y, -1) - y @ np.roll(x, -1)))
@@ -57,10 +68,14 @@ class FailureDetector:
 
     ``check`` returns why a pose is not the target (or None): a broken shape, an implausible
     change from the last good pose (area ratio beyond ``max_area_change``, a centre jump beyond
-    ``max_jump`` sides), too few matching cells (fewer than ``min_vote`` of the voting cells above
+    ``max_jump`` sides, a change of shape beyond ``max_distortion`` sides: see
+    :func:`distortion`), too few matching cells (fewer than ``min_vote`` of the voting cells above
     ``cell_ncc``), fewer than ``min_visible`` of the cells voting, or a similarity below
-    ``min_ncc`` or ``drop`` under its running level. ``verify`` is the stricter test a re-detected
-    pose must pass (``reacquire_vote``), with no last pose to compare with.
+    ``min_ncc`` or ``drop`` under its running level. A pose of a target that has turned since
+    the template was taken (at least ``min_original`` of the cells but fewer than ``min_vote``
+    match it) passes if ``reacquire_vote`` of them match the appearance last seen in full view
+    with a strong match (``recent``). ``verify`` is the stricter test a re-detected pose must
+    pass (``reacquire_vote``), with no last pose to compare with.
     """
 
     def __init__(
@@ -77,10 +92,11 @@ class FailureDetector:
         drop: float = 0.2,
         max_area_change: float = 1.5,
         max_jump: float = 0.5,
+        max_distortion: float = 0.1,
         flat: float = 0.01,
         occluded_ncc: float = 0.4,
         contrast: float = 0.35,
-        min_original: float = 0.35,
+        min_original: float = 0.5,
     ):
         if size % cells:
             raise ValueError("size must be a multiple of cells")
@@ -89,6 +105,7 @@ class FailureDetector:
         self.min_visible, self.min_ncc, self.drop = min_visible, min_ncc, drop
         self.partial_visible = partial_visible
         self.max_area_change, self.max_jump, self.flat = max_area_change, max_jump, flat
+        self.max_distortion = max_distortion
         self.occluded_ncc, self.contrast, self.min_original = occluded_ncc, contrast, min_original
         unit = (np.arange(cells) + 0.5) / cells - 0.5
         gx, gy = np.meshgrid(unit, unit)
@@ -186,6 +203,9 @@ class FailureDetector:
         jump = float(np.linalg.norm(region_center(corners) - region_center(last)))
         if jump > self.max_jump * side_length(last):
             return f"implausible jump of {jump:.0f} px in one frame"
+        bent = distortion(last, corners)
+        if bent > self.max_distortion:
+            return f"implausible change of shape ({bent:.0%} of a side) in one frame"
         least = self.partial_visible if partial else self.min_visible
         return self._appearance(arr, corners, self.min_vote, least, adapt=True)
 
@@ -220,7 +240,7 @@ class FailureDetector:
         vote = original = self._compare(current, self.template)
         if adapt and self.min_original <= vote[0] < min_vote and self.recent is not None:
             recent = self._compare(current, self.recent)  # the target turned since it was taken
-            vote = recent if recent[0] >= min_vote else vote
+            vote = recent if recent[0] >= self.reacquire_vote else vote  # a strong match
         matched, visible, similarity, self._matched = vote
         self.last_vote, self.last_visible = matched, visible
         if visible < min_visible:
