@@ -9,8 +9,8 @@ motion (a fast target may be beyond the search's reach from where it was), and t
 ``partial`` tracker, a low-DOF fit (e.g. a translation) from the last good corners that keeps the
 rest of their warp: a target mostly hidden may leave too few pixels to fit a homography on but
 enough to move the last good pose by. Its pose passes the same checks except that less of the
-target may show (``FailureDetector.partial_visible``), and only while the target is partly
-hidden (under ``guard.FULL_VIEW`` in view: in full view a kept shape may be a wrong one); once
+target may show (``FailureDetector.partial_visible``); in full view (``guard.FULL_VIEW``) a kept
+shape may be a wrong one, so there it must match as strongly as a re-detected pose. Once
 the target is partly hidden it is tried beside an accepted full fit too, and the better-matching
 pose is kept (the low-DOF one on a tie). While lost, each frame
 first retries from the last good pose, then runs the :mod:`~.redetect` detector over the whole
@@ -149,7 +149,9 @@ class Recovering:
         if self._judge(arr, state, partial=True) is not None:
             return []
         fit = self._fit(state, partial=True)
-        return [fit] if fit.visible < FULL_VIEW else []  # in full view the shape may be wrong
+        # in full view a kept shape may be a wrong one: it must match as a re-detected pose does
+        strong = fit.visible < FULL_VIEW or fit.vote >= self.detector.reacquire_vote
+        return [fit] if strong else []
 
     def _fit(self, state: TrackState, partial: bool = False) -> Fit:
         """``state``, just accepted, with the detector's vote on it and where it saw the target
