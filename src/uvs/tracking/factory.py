@@ -168,7 +168,7 @@ def make_tracker(
     ecc) with its constructor's options (ECC takes ``ssm`` affine or homography, no ``am``).
 
     Registration trackers come inside :class:`~.recovering.Recovering`: failure detection and a
-    translation fallback for a mostly hidden target always, re-detection while lost unless
+    translation fallback for a partly hidden target always, re-detection while lost unless
     ``redetect`` is False. OpenCV trackers come bare unless
     ``redetect`` is True (then wrapped the same way) or False (failure detection only). Options
     a tracker does not use raise :class:`~uvs.errors.ParameterError`.

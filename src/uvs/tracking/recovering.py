@@ -111,9 +111,9 @@ class Recovering:
         if reason is not None and self._before is not None:
             state, reason = self._predicted(arr, state, reason)
         fits = [] if reason is not None else [self._fit(state)]
-        # partly hidden, a homography is free to drift (it shrinks onto what shows)
-        partly_hidden = reason is not None or self._visible < FULL_VIEW
-        if self.partial is not None and len(self._good.corners) == 4 and partly_hidden:
+        # rejected, or partly hidden: a homography is free to drift (it shrinks onto what shows)
+        fallback = reason is not None or self._visible < FULL_VIEW
+        if self.partial is not None and len(self._good.corners) == 4 and fallback:
             fits += self._partial(arr)
         if fits:  # the best-matching fit; on a tie the low-DOF one
             best = max(reversed(fits), key=lambda fit: fit.vote)
