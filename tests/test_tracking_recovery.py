@@ -205,7 +205,8 @@ def test_a_fast_target_is_found_from_the_pose_its_motion_predicts():
 
 
 def test_a_target_sliding_behind_a_smooth_occluder_is_tracked_while_enough_shows():
-    """Gravel slides down behind a smooth pipe: once most of it is hidden the low-DOF fit keeps
+    """Gravel slides down behind a smooth pipe: with the fallback, once most of it is hidden the
+    low-DOF fit keeps
     the pose (corners within 2 px, the centre within 1.5 px) and every accepted state says where
     the target is seen (``seen``: above the pipe only) until under 20 % shows, while a pose 3 px
     off is rejected. Without the fallback the pose is lost or off sooner."""
@@ -232,10 +233,10 @@ def test_a_target_sliding_behind_a_smooth_occluder_is_tracked_while_enough_shows
             least = visible
         return least
 
-    least = slide(make_tracker())
-    bare = make_tracker()
-    bare.partial = None
-    assert least < 0.2 and least < slide(bare) - 0.1
+    least = slide(make_tracker(fallback=True))
+    assert least < 0.2 and least < slide(make_tracker()) - 0.1
+    with pytest.raises(ParameterError, match="fallback"):
+        make_tracker("kcf", fallback=True)
 
 
 def test_a_target_that_turns_slowly_is_judged_against_its_recent_appearance():

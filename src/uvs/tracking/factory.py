@@ -160,6 +160,7 @@ def make_tracker(
     am: str | None = None,
     ssm: str | None = None,
     redetect: bool | None = None,
+    fallback: bool = False,
     **options: object,
 ) -> Tracker:
     """A tracker by name: a search method (fa, fc, ic, esm, pf, pffc, lmes, cascade, parallel)
@@ -167,15 +168,19 @@ def make_tracker(
     :class:`RegistrationParams` ``options``, or an OpenCV tracker (lk, csrt, kcf, mosse, mil,
     ecc) with its constructor's options (ECC takes ``ssm`` affine or homography, no ``am``).
 
-    Registration trackers come inside :class:`~.recovering.Recovering`: failure detection and a
-    translation fallback for a partly hidden target always, re-detection while lost unless
-    ``redetect`` is False. OpenCV trackers come bare unless
-    ``redetect`` is True (then wrapped the same way) or False (failure detection only). Options
-    a tracker does not use raise :class:`~uvs.errors.ParameterError`.
+    Registration trackers come inside :class:`~.recovering.Recovering`: failure detection always,
+    re-detection while lost unless ``redetect`` is False, and with ``fallback`` a translation fit
+    of the last good warp for a partly hidden target (off by default: it holds a mostly hidden
+    target longer, but on the MuJoCo occluder scene it left runs converging on a biased region).
+    OpenCV trackers come bare unless ``redetect`` is True (then wrapped the same way) or False
+    (failure detection only). Options a tracker does not use raise
+    :class:`~uvs.errors.ParameterError`.
     """
     choice("tracker", name, TRACKERS)
     name = ALIASES.get(name, name)
     if name in OPENCV_TRACKERS:
+        if fallback:
+            raise ParameterError("fallback", fallback, "off for OpenCV trackers (no warp to keep)")
         tracker = _opencv_tracker(name, am, ssm, options)
         point_size = float(options.get("point_size", RegistrationParams.point_size))
         return tracker if redetect is None else _recovering(tracker, redetect, point_size)
@@ -197,11 +202,12 @@ def make_tracker(
     search = build_search(name, model, params, np.random.default_rng(params.seed))
     min_score = appearance.min_score if params.min_score is None else params.min_score
     tracker = RegistrationTracker(search, min_score, params.blur_sigma, params.point_size)
-    # the fallback: ESM on a translation of the last good warp, robust down to PARTIAL_KEPT
-    translation = Model(TRANSLATION, appearance, params.resolution, params.inset)
-    fallback = ESM(translation, params.max_iterations, params.epsilon, True, PARTIAL_KEPT)
-    # no score of its own: the partly hidden patch scores low; the failure detector judges it
-    partial = RegistrationTracker(fallback, -np.inf, params.blur_sigma, params.point_size)
+    partial = None
+    if fallback:  # ESM on a translation of the last good warp, robust down to PARTIAL_KEPT
+        translation = Model(TRANSLATION, appearance, params.resolution, params.inset)
+        search = ESM(translation, params.max_iterations, params.epsilon, True, PARTIAL_KEPT)
+        # no score of its own: the partly hidden patch scores low; the failure detector judges it
+        partial = RegistrationTracker(search, -np.inf, params.blur_sigma, params.point_size)
     return _recovering(tracker, True if redetect is None else redetect, params.point_size, partial)
 
 
