@@ -532,7 +532,9 @@ def test_sim_time_clock_stamps_and_a_client_on_ros_time(graph: Graph) -> None:
     finally:
         sim.close()
         clients.close()
-    assert 2.0 - 1e-9 <= elapsed < 2.03  # (a float's rounding of t0 + 2 - t0)
+    # at least 2 s of ROS time (a float's rounding of t0 + 2 - t0); a loaded machine wakes the
+    # client late, which adds ROS time (36 ms seen beside a bench), never half a second
+    assert 2.0 - 1e-9 <= elapsed < 2.5
     # the kinematic arm follows the command from its arrival: a few ms of message latency
     assert 0.2 * (elapsed - 0.05) < moved <= 0.2 * elapsed + 1e-3
     seconds = np.array([t.sec + t.nanosec * 1e-9 for t in clock + stamps])
