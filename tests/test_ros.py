@@ -789,9 +789,7 @@ import json, sys
 import numpy as np
 from uvs.robots import wam7
 from uvs.ros.wam_client import WamClient
-arm = WamClient(
-    wam7(), (0,), namespace=sys.argv[1], node_name="ros_time", connect_timeout=90, stale_after=5
-)
+arm = WamClient(wam7(), (0,), namespace=sys.argv[1], node_name="ros_time", connect_timeout=90)
 start, t0 = arm.joint_positions()[0], arm.clock.now()
 arm.command_velocity(np.array([0.2]))
 arm.clock.sleep(2.0)
@@ -823,8 +821,7 @@ def test_a_client_on_ros_time_moves_the_arm_as_commanded(sim_time_wam: str) -> N
     # on a lightly loaded machine, from the second message on through the velocity filter and
     # PID; on a loaded one the stream can reach it for a few of its 0.3 s timeouts only), so the
     # lower bound only asks that the stream reached the node: J1 moved, well beyond a held
-    # joint's drift (SLACK). The client allows joint states 5 s old: a starved simulation's late
-    # states would stop its stream (the watchdog, tested on its own), and J1 would not move.
+    # joint's drift (SLACK).
     assert 0.005 < result["moved"] < 0.2 * result["elapsed"] + 0.005
 
 
