@@ -50,6 +50,10 @@ def test_region_depth_leaves_out_an_occluder_in_front_of_where_the_target_is_see
     seen = np.array([[20.0, 5.0], [40.0, 10.0]])  # above the pipe
     expected = np.median(depth[:16, 10:51])
     assert region_depth(depth, corners, seen=seen) == pytest.approx(expected, abs=1e-6)
+    # a matching cell's centre may land on the pipe's edge: one seen point of many there (or on
+    # no depth) is not where the target is
+    edge = np.vstack([np.column_stack([np.arange(11, 50, 4.0), np.full(10, 8.0)]), [[30, 20]]])
+    assert region_depth(depth, corners, seen=edge) == pytest.approx(expected, abs=1e-6)
     # a hand just in front of the target (1 cm) counts as the target, like any other pixel
     depth[16:, :] = 1.49
     assert region_depth(depth, corners, seen=seen) == pytest.approx(1.49)

@@ -193,6 +193,39 @@ def test_frozen_features_end_the_run_before_the_arm_wanders_off(mode):
     np.testing.assert_array_equal(world.arm.joint_velocities(), 0.0)
 
 
+class Converging:
+    """Image features at rest at ``y`` and its depth closing in by ``step`` m a reading: a servo
+    near its goal whose image error is already gone."""
+
+    def __init__(self, y: np.ndarray, step: float):
+        self.y, self.step, self.size = y.copy(), step, y.size
+
+    def measure(self) -> np.ndarray:
+        self.y[2] -= self.step
+        return self.y.copy()
+
+
+@pytest.mark.parametrize("step,frozen", [(0.001, False), (0.0, True)])
+def test_a_depth_still_converging_is_not_frozen(step, frozen):
+    """The watchdog weighs a depth (m) as the solve does (``depth_weight`` px per metre): 1 mm a
+    step is 0.5 px, not under the 0.05 px of a frozen tracker; a depth at rest is frozen."""
+    world = GeometricWorld.build(scene("3dof"), cameras=1, depth=True, pixel_noise=0.0)
+    source = Servo(world.arm, Converging(world.sensor.measure(), step), world.layout).source
+    expected = np.array([0.02, 0.02, -0.002])  # the commands' prediction: 0.02 px, 2 mm a step
+
+    def readings() -> None:
+        for _ in range(int(3 * SafetyConfig().frozen_after / 0.3)):  # 0.3 s steps
+            source.measure()
+            source.expect(expected)
+            world.clock.sleep(0.3)
+
+    if frozen:
+        with pytest.raises(SafetyFault, match="features frozen"):
+            readings()
+    else:
+        readings()
+
+
 @pytest.mark.parametrize("bad", [np.nan, np.inf])
 def test_non_finite_features_end_the_run_with_a_reason(bad):
     world = _world()

@@ -109,15 +109,17 @@ class Servo:
         stop: StopSignal | None = None,
         safety: SafetyConfig | None = None,
     ):
+        if source.size != layout.size:
+            raise ParameterError("source", source.size, f"{layout.size} features, as the layout")
         self.arm = SafeArm.around(arm, safety)
-        self.source = WatchedSource(source, self.arm)
         self.layout = layout
         self.config = config or ServoConfig()
+        self._weights = self._row_weights()
+        self.source = WatchedSource(source, self.arm, self._weights)
         self.exploration = exploration or JacobianConfig()
         self.observers = list(observers)
         self.jacobian_model = jacobian_model
         self.stop = stop or StopSignal()
-        self._weights = self._row_weights()
         self._used: np.ndarray | None = None  # the joints in the solve (None: all)
 
     def run(

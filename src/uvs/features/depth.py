@@ -17,7 +17,9 @@ def region_depth(
     ``seen`` (K, 2) are the pixels where the tracker saw the target itself
     (:attr:`~uvs.protocols.TrackState.seen`): pixels of the region nearer than the nearest of
     them by more than ``OCCLUDER_GAP`` plus the depth span they cover (a slanted target reaches
-    nearer where it is hidden) belong to something in front of the target and do not count."""
+    nearer where it is hidden) belong to something in front of the target and do not count. A
+    seen pixel far off the others' depth (a matching cell's centre on an occluder's edge) does not
+    count as the target's."""
     h, w = depth.shape
     if len(corners) == 1:
         u, v = np.round(corners[0]).astype(int)
@@ -32,9 +34,18 @@ def region_depth(
     valid = window[np.isfinite(window)]
     if seen is not None and len(seen):
         u, v = np.clip(np.round(seen).astype(int), 0, [w - 1, h - 1]).T
-        target = depth[v, u]
-        target = target[np.isfinite(target)]
+        target = _consistent(depth[v, u])
         if target.size:  # the target may reach as much nearer again as it spans where seen
             span = float(target.max() - target.min())
             valid = valid[valid >= target.min() - span - OCCLUDER_GAP]
     return float(np.median(valid)) if valid.size else float("nan")
+
+
+def _consistent(depths: np.ndarray) -> np.ndarray:
+    """The valid ``depths`` within 3 robust sigmas (at least ``OCCLUDER_GAP``) of their median."""
+    depths = depths[np.isfinite(depths)]
+    if not depths.size:
+        return depths
+    median = np.median(depths)
+    sigma = 1.4826 * np.median(np.abs(depths - median))
+    return depths[np.abs(depths - median) <= max(3.0 * sigma, OCCLUDER_GAP)]

@@ -8,9 +8,10 @@ import numpy as np
 from uvs.protocols import FeatureSource
 from uvs.safety.arm import SafeArm, SafetyFault
 
-# Features that moved less than this (px) since they last changed count as unchanged: a tracker
-# run again on the same image converges to nearly, not exactly, the same place. Unchanged features
-# are frozen once the commands since predicted more motion than this.
+# Features that moved less than this (px, or px-equivalents: see ``WatchedSource``'s ``weights``)
+# since they last changed count as unchanged: a tracker run again on the same image converges to
+# nearly, not exactly, the same place. Unchanged features are frozen once the commands since
+# predicted more motion than this.
 FROZEN_CHANGE = 0.05
 # A joint commanded this far (rad) moves the features, unless it is degenerate.
 JOINT_TRAVEL = 0.05
@@ -25,12 +26,18 @@ class WatchedSource:
     commands since should have moved them: the predicted motion reported through :meth:`expect`
     adds up to more than that, or ``arm`` moved more than one joint :data:`JOINT_TRAVEL` (the
     exploratory motions, before there is a Jacobian; one joint alone may not move them).
+    Changes are compared in px: component i's change counts ``weights[i]`` px per unit (the
+    servo's row weights: a depth in metres counts ``depth_weight`` px per metre, so a depth
+    still converging by a millimetre a step is not frozen); all 1 without ``weights``.
     """
 
-    def __init__(self, source: FeatureSource, arm: SafeArm):
+    def __init__(self, source: FeatureSource, arm: SafeArm, weights: np.ndarray | None = None):
         self.source, self.arm = source, arm
         self.clock, self.config = arm.clock, arm.config
         self.size = source.size
+        self.weights = np.ones(self.size) if weights is None else np.asarray(weights, float)
+        if self.weights.shape != (self.size,) or not np.all(self.weights > 0):
+            raise ValueError(f"weights must be {self.size} positive numbers")
         self._last: np.ndarray | None = None
         self._since = self._previous = self.clock.now()
         self._predicted = 0.0
@@ -41,7 +48,7 @@ class WatchedSource:
         if y.shape != (self.size,) or not np.all(np.isfinite(y)):
             raise SafetyFault(f"features {y.tolist()} are not {self.size} finite numbers")
         now = self.clock.now()
-        if self._last is None or np.max(np.abs(y - self._last)) > FROZEN_CHANGE:
+        if self._last is None or np.max(self.weights * np.abs(y - self._last)) > FROZEN_CHANGE:
             # they may have frozen any time after the measure before: count from that one
             self._last, self._since, self._predicted = y, self._previous, 0.0
             self._travel = self.arm.travel.copy()
@@ -61,4 +68,4 @@ class WatchedSource:
 
     def expect(self, change: np.ndarray) -> None:
         """Report the feature change a command should cause (``J dq``)."""
-        self._predicted += float(np.max(np.abs(change), initial=0.0))
+        self._predicted += float(np.max(self.weights * np.abs(change), initial=0.0))
