@@ -825,6 +825,30 @@ def test_a_client_on_ros_time_moves_the_arm_as_commanded(sim_time_wam: str) -> N
     assert 0.005 < result["moved"] < 0.2 * result["elapsed"] + 0.005
 
 
+CLOCKLESS_CLIENT = """
+import sys
+from uvs.robots import wam7
+from uvs.ros.wam_client import WamClient
+WamClient(wam7(), (0,), namespace=sys.argv[1], node_name="clockless", connect_timeout=3)
+"""
+
+
+def test_a_client_on_ros_time_does_not_start_before_the_clock(sim_time_wam: str) -> None:
+    """On simulated time ROS time is 0 until /clock reaches the client: started then, its first
+    wait would end at the first /clock message (the test above once measured its 2 s from 0 and
+    moved nothing). With its /clock remapped to a silent topic (joint states and the velocity
+    connection there), the client refuses to start, naming the clock."""
+    done = subprocess.run(
+        [sys.executable, "-c", CLOCKLESS_CLIENT, sim_time_wam, "/clock:=/uvs_tests/no_clock"],
+        env={**os.environ},
+        capture_output=True,
+        text=True,
+        timeout=STARTUP + 60,
+    )
+    assert done.returncode != 0
+    assert "StaleData: no /uvs_tests/no_clock within 3 s" in done.stderr, done.stderr[-2000:]
+
+
 def test_real_time_drops_frames_instead_of_slowing_the_clock(ros_node: None) -> None:
     """With ``real_time`` a camera that is still busy does not hold the simulation: the frames
     that fell due meanwhile are dropped (each due frame published or dropped); the real-time

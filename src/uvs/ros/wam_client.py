@@ -11,10 +11,11 @@ margin are :class:`DriverFault`; joint states older than ``stale_after`` are :cl
 and the velocity stream itself ends (one zero command, then nothing) as soon as they are.
 
 Time: a node on simulated time (``/use_sim_time``, ``/clock``) runs on ROS time: the stream's
-rate, how long a run's velocity step lasts (:attr:`WamClient.clock`) and how
-long a move may take to settle, so a simulation slower than real time moves the arm as the real
-one. Staleness stays on the wall clock: the simulation publishes joint states even while its
-clock waits for a camera frame, so stale ones mean it died, and a clock that stands still for
+rate, how long a run's velocity step lasts (:attr:`WamClient.clock`) and how long a move may take
+to settle, so a simulation slower than real time moves the arm as the real one; the client starts
+once /clock has reached it (ROS time is 0 until then). Staleness stays on the wall clock: the
+simulation publishes joint states even while its clock waits for a camera frame, so stale ones
+mean it died, and a clock that stands still for
 :data:`~uvs.sim.pacing.CLOCK_STALL` s means it hangs (:class:`~uvs.sim.pacing.FollowedClock`).
 """
 
@@ -154,22 +155,30 @@ class WamClient:
         self._hold = rospy.ServiceProxy(f"{self.ns}/hold_joint_pos", srvs.Hold)
         self._moving = False  # a joint_move may be under way (stop holds the arm where it is)
         deadline = time.monotonic() + connect_timeout
-        # the states, and the node connected to the velocity stream (before that, commands
-        # would be lost: on a busy machine the connection can take seconds)
-        while self._state is None or not self._pub.get_num_connections():
+        while (missing := self._missing(f"within {connect_timeout} s")) is not None:
             if time.monotonic() > deadline:
-                if self._state is None:
-                    raise StaleData(
-                        f"no {self.ns}/joint_states within {connect_timeout} s"
-                        + self.refused.note()
-                    )
-                raise DriverFault(
-                    f"nothing subscribes {self.ns}/jnt_vel_cmd within {connect_timeout} s: "
-                    "is wam_node running?"
-                )
+                raise missing
             time.sleep(0.01)
         self.locked = self._full_positions()
         self._timer = rospy.Timer(rospy.Duration(1.0 / self.rate), self._stream)
+
+    def _missing(self, within: str) -> Fault | None:
+        """What the client waits for before it may drive the arm (the error if it never comes):
+        on simulated time the clock (ROS time is 0 until the first /clock message: a wait or a
+        deadline taken from it would end at once), the states, and the node connected to the
+        velocity stream (before that, commands would be lost: on a busy machine the connection
+        can take seconds)."""
+        rospy = import_ros("rospy")
+        if not rospy.rostime.is_wallclock() and rospy.get_rostime().is_zero():
+            clock = rospy.resolve_name("/clock")
+            return StaleData(f"no {clock} {within}: is the simulation (/use_sim_time) running?")
+        if self._state is None:
+            return StaleData(f"no {self.ns}/joint_states {within}" + self.refused.note())
+        if not self._pub.get_num_connections():
+            return DriverFault(
+                f"nothing subscribes {self.ns}/jnt_vel_cmd {within}: is wam_node running?"
+            )
+        return None
 
     def _on_state(self, msg) -> None:  # noqa: ANN001 (rospy message)
         try:
