@@ -205,11 +205,11 @@ def test_a_fast_target_is_found_from_the_pose_its_motion_predicts():
 
 
 def test_a_target_sliding_behind_a_smooth_occluder_is_tracked_while_enough_shows():
-    """Gravel slides down behind a smooth pipe: with the fallback, once most of it is hidden the
-    low-DOF fit keeps
-    the pose (corners within 2 px, the centre within 1.5 px) and every accepted state says where
-    the target is seen (``seen``: above the pipe only) until under 20 % shows, while a pose 3 px
-    off is rejected. Without the fallback the pose is lost or off sooner."""
+    """Gravel slides down behind a smooth pipe: with the fallback (the default), once most of it
+    is hidden the low-DOF fit keeps the pose (corners within 2 px, the centre within 1.5 px) and
+    every accepted state says where the target is seen (``seen``: above the pipe only) until
+    under 20 % shows, while a pose 3 px off is rejected. Without the fallback the pose is lost or
+    off sooner."""
     image = picture("gravel")
     pipe = slice(250, 480)  # the pipe's top edge: the region's bottom edge on frame 0
     CELL = 100 / FailureDetector().n  # noqa: N806 (px: a vote cell of the 100 px region)
@@ -233,8 +233,8 @@ def test_a_target_sliding_behind_a_smooth_occluder_is_tracked_while_enough_shows
             least = visible
         return least
 
-    least = slide(make_tracker(fallback=True))
-    assert least < 0.2 and least < slide(make_tracker()) - 0.1
+    least = slide(make_tracker())
+    assert least < 0.2 and least < slide(make_tracker(fallback=False)) - 0.1
     with pytest.raises(ParameterError, match="fallback"):
         make_tracker("kcf", fallback=True)
 

@@ -160,7 +160,7 @@ def make_tracker(
     am: str | None = None,
     ssm: str | None = None,
     redetect: bool | None = None,
-    fallback: bool = False,
+    fallback: bool | None = None,
     **options: object,
 ) -> Tracker:
     """A tracker by name: a search method (fa, fc, ic, esm, pf, pffc, lmes, cascade, parallel)
@@ -169,12 +169,11 @@ def make_tracker(
     ecc) with its constructor's options (ECC takes ``ssm`` affine or homography, no ``am``).
 
     Registration trackers come inside :class:`~.recovering.Recovering`: failure detection always,
-    re-detection while lost unless ``redetect`` is False, and with ``fallback`` a translation fit
-    of the last good warp for a partly hidden target (off by default: it holds a mostly hidden
-    target longer, but on the MuJoCo occluder scene it left runs converging on a biased region).
-    OpenCV trackers come bare unless ``redetect`` is True (then wrapped the same way) or False
-    (failure detection only). Options a tracker does not use raise
-    :class:`~uvs.errors.ParameterError`.
+    re-detection while lost unless ``redetect`` is False, and a translation fit of the last good
+    warp for a partly hidden target unless ``fallback`` is False (it holds a mostly hidden target
+    where a homography shrinks onto what shows). OpenCV trackers come bare unless ``redetect``
+    is True (then wrapped the same way) or False (failure detection only), and take no
+    ``fallback``. Options a tracker does not use raise :class:`~uvs.errors.ParameterError`.
     """
     choice("tracker", name, TRACKERS)
     name = ALIASES.get(name, name)
@@ -203,7 +202,7 @@ def make_tracker(
     min_score = appearance.min_score if params.min_score is None else params.min_score
     tracker = RegistrationTracker(search, min_score, params.blur_sigma, params.point_size)
     partial = None
-    if fallback:  # ESM on a translation of the last good warp, robust down to PARTIAL_KEPT
+    if fallback is not False:  # ESM on a translation of the last good warp, robust down to PARTIAL_KEPT
         translation = Model(TRANSLATION, appearance, params.resolution, params.inset)
         search = ESM(translation, params.max_iterations, params.epsilon, True, PARTIAL_KEPT)
         # no score of its own: the partly hidden patch scores low; the failure detector judges it
