@@ -789,7 +789,9 @@ import json, sys
 import numpy as np
 from uvs.robots import wam7
 from uvs.ros.wam_client import WamClient
-arm = WamClient(wam7(), (0,), namespace=sys.argv[1], node_name="ros_time", connect_timeout=90)
+arm = WamClient(
+    wam7(), (0,), namespace=sys.argv[1], node_name="ros_time", connect_timeout=90, stale_after=2
+)
 start, t0 = arm.joint_positions()[0], arm.clock.now()
 arm.command_velocity(np.array([0.2]))
 arm.clock.sleep(2.0)
@@ -801,7 +803,8 @@ print(json.dumps({"clock": type(arm.clock).__name__, "moved": moved, "elapsed": 
 
 def test_a_client_on_ros_time_moves_the_arm_as_commanded(sim_time_wam: str) -> None:
     """0.2 rad/s streamed for 2 s of ROS time moves J1 up to 0.4 rad, whatever the simulation's pace
-    (the issue's 0.205 rad was 2 s of wall time on a simulation at half speed)."""
+    (the issue's 0.205 rad was 2 s of wall time on a simulation at half speed). About motion, not
+    staleness: states may be 2 s old (at load 10 a 0.5 s pause of the node stopped the client)."""
     import json
 
     done = subprocess.run(
