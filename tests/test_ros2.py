@@ -543,6 +543,25 @@ def test_sim_time_clock_stamps_and_a_client_on_ros_time(graph: Graph) -> None:
     assert seconds.max() < 600.0 and factors[-1] > 0
 
 
+def test_a_client_on_ros_time_does_not_start_before_the_clock(graph: Graph) -> None:
+    """Joint states but no /clock: a client on ``use_sim_time`` would measure its waits from ROS
+    time 0, so it does not start, and it names the clock."""
+    home = np.clip(WAM.home, WAM.lower, WAM.upper)
+    sim_arm = SimArm(ActiveSubset(WAM, range(WAM.dof), locked=home), home, SimClock())
+    sim = SimControl(graph.node("no_clock_control"), sim_arm, preset("wam7"))  # wall time
+    clients = Graph(use_sim_time=True)
+    sim.start()
+    try:
+        node = clients.node("no_clock_client")
+        with pytest.raises(StaleData, match="no /clock within 1.0 s"):
+            Ros2Arm(node, WAM, (0,), preset("wam7"), connect_timeout=1.0)
+        # the same client on wall time starts: the joint states were there
+        Ros2Arm(graph.node("wall_client"), WAM, (0,), preset("wam7"), connect_timeout=10.0).close()
+    finally:
+        sim.close()
+        clients.close()
+
+
 def test_sim_time_frames_carry_their_simulated_instant(graph: Graph) -> None:
     """On /clock each camera frame is stamped with the simulated instant it shows (the first
     control tick at or after each frame period), not the instant it went out."""

@@ -14,7 +14,8 @@ watchdog sends zeros and ends the stream as soon as its joint states are older t
 ``stale_after``. Every wait is bounded; every failure is a :class:`~uvs.errors.Fault`.
 
 On a node with ``use_sim_time`` (a simulation's ``/clock``) a run's waits (:attr:`Ros2Arm.clock`)
-and a move's deadline are on the node's ROS time; staleness stays on the wall clock (the
+and a move's deadline are on the node's ROS time, and the client starts once /clock has reached
+it (ROS time is 0 until then); staleness stays on the wall clock (the
 simulation publishes joint states while its clock waits for a camera frame; one whose clock
 stands still for :data:`~uvs.sim.pacing.CLOCK_STALL` s hangs).
 """
@@ -124,12 +125,10 @@ class Ros2Arm:
         kind = JointTrajectory if controllers.trajectory else Float64MultiArray
         self._pos_pub = node.create_publisher(kind, controllers.position_topic, 10)
         deadline = time.monotonic() + connect_timeout
-        while not self._connected():
+        while (missing := self._missing(f"within {connect_timeout} s")) is not None:
             if time.monotonic() > deadline:
                 self.close()
-                raise StaleData(
-                    f"no usable /joint_states within {connect_timeout} s{self.refused.note()}"
-                )
+                raise missing
             time.sleep(0.01)
         self.locked = self._full_positions()
         self._closed = threading.Event()
@@ -150,10 +149,17 @@ class Ros2Arm:
             return
         self._state = (arrived, q, qdot)
 
-    def _connected(self) -> bool:
+    def _missing(self, within: str) -> StaleData | None:
+        """What the arm waits for before it may be driven (the error if it never comes): on ROS
+        time the clock (0 until the first /clock message: a wait or a deadline taken from it
+        would end at once), and a usable joint state."""
+        if isinstance(self.clock, FollowedClock) and not self.node.get_clock().now().nanoseconds:
+            return StaleData(f"no /clock {within}: is the simulation (use_sim_time) running?")
         with self._lock:
             self._take()
-            return self._state is not None
+            if self._state is None:
+                return StaleData(f"no usable /joint_states {within}{self.refused.note()}")
+        return None
 
     def _age(self) -> float:
         """Seconds since the newest accepted joint state arrived (under the lock)."""
