@@ -44,8 +44,8 @@ class RegistrationParams:
     inset: float = 0.1  # the grid covers the region shrunk by this fraction per side (0: all)
     max_iterations: int = 30
     epsilon: float = 1e-4  # stop when the summed squared corner motion is below this (px^2)
-    # weight out occluded parts of the grid (None: for ESM, whose static convergence it keeps;
-    # IC's fixed template Jacobian converges from farther without it)
+    # weight out occluded parts of the grid (None: for all but IC, whose fixed template Jacobian
+    # converges from farther without it)
     robust: bool | None = None
     levels: int = 1  # pyramid levels (1 = no pyramid)
     level_scale: float = 0.5
@@ -68,7 +68,9 @@ class RegistrationParams:
         in_range("inset", self.inset, 0.0, 0.4)
         _integer("max_iterations", self.max_iterations, 1, 1000)
         if self.robust not in (None, True, False):
-            raise ParameterError("robust", self.robust, "True, False or None (ESM only)")
+            raise ParameterError(
+                "robust", self.robust, "True, False or None (None: on for all but IC)"
+            )
         in_range("epsilon", self.epsilon, 0.0, 1e3)
         _integer("levels", self.levels, 1, 6)
         in_range("level_scale", self.level_scale, 0.1, 0.9)
@@ -112,7 +114,7 @@ def _search(
         "esm": ESM,
     }
     if name in iterative:
-        robust = name == "esm" if p.robust is None else p.robust
+        robust = name != "ic" if p.robust is None else p.robust
         return iterative[name](model, p.max_iterations, p.epsilon, robust)
     if name == "pf":
         coarse = Model(model.ssm, model.am, p.pf_resolution, p.inset)
@@ -202,7 +204,7 @@ def make_tracker(
     min_score = appearance.min_score if params.min_score is None else params.min_score
     tracker = RegistrationTracker(search, min_score, params.blur_sigma, params.point_size)
     partial = None
-    if fallback is not False:  # ESM on a translation of the last good warp, robust down to PARTIAL_KEPT
+    if fallback is not False:  # ESM on a translation of the last good warp, robust to PARTIAL_KEPT
         translation = Model(TRANSLATION, appearance, params.resolution, params.inset)
         search = ESM(translation, params.max_iterations, params.epsilon, True, PARTIAL_KEPT)
         # no score of its own: the partly hidden patch scores low; the failure detector judges it
