@@ -189,45 +189,6 @@ class Converging:
         return TrackState(truth, region_center(truth), True, 1.0)
 
 
-class Bending:
-    """A stand-in tracker that loses the target once, then fits it from any start with the third
-    corner ``bend`` px off (a fit that runs off into perspective)."""
-
-    def __init__(self, bend: float):
-        self.bend, self.lost_once, self.start = bend, False, None
-
-    def initialize(self, frame, region):
-        self.start = np.asarray(region, float)
-
-    reinitialize = initialize
-
-    def update(self, frame):
-        if not self.lost_once:
-            self.lost_once = True
-            return TrackState(self.start, region_center(self.start), False, 0.0, reason="hidden")
-        fit = self.start + [[0, 0], [0, 0], [self.bend, self.bend], [0, 0]]
-        return TrackState(fit, region_center(fit), True, 1.0)
-
-
-@pytest.mark.parametrize("bend", [3.0, 20.0])
-def test_a_refinement_that_bends_the_candidate_more_than_a_frame_may_is_not_kept(bend):
-    """Re-acquiring, the wrapped tracker's refinement of a candidate is kept when it changes the
-    candidate's shape as one frame may (3 px of a 100 px square), and not when it bends it beyond
-    ``max_distortion`` (20 px): the candidate itself is handed back, with a vote that would pass
-    either."""
-    image = picture("camera")
-    any_pose = FailureDetector(cell_ncc=-1.0, min_ncc=-1.0, drop=2.0)  # every cell matches
-    tracker = Recovering(Bending(bend), any_pose)
-    tracker.initialize(image, SQUARE)
-    assert not tracker.update(image).ok
-    state = tracker.update(image)
-    assert state.ok and state.status == "redetected"
-    bent = SQUARE + [[0, 0], [0, 0], [bend, bend], [0, 0]]
-    beyond = distortion(SQUARE, bent) > any_pose.max_distortion
-    assert beyond == (bend > 10)
-    np.testing.assert_allclose(state.corners, SQUARE if beyond else bent)
-
-
 def test_a_fast_target_is_found_from_the_pose_its_motion_predicts():
     """8 px per frame: out of the tracker's 4 px reach from the last pose, within it from the
     pose the last frame's motion predicts; never lost."""

@@ -12,13 +12,12 @@ enough to move the last good pose by. Its pose passes the same checks except tha
 target may show (``FailureDetector.partial_visible``); in full view (``guard.FULL_VIEW``) a kept
 shape may be a wrong one, so there it must match as strongly as a re-detected pose. Once
 the target is partly hidden it is tried beside an accepted full fit too, and the better-matching
-pose is kept (the low-DOF one on a tie). While lost, each frame first retries from the last good
-pose, then runs the :mod:`~.redetect` detector over the whole frame; a candidate is refined by the
-wrapped tracker on the same frame (a refinement that bends its shape more than one frame may is
-not kept) and must pass the detector's stricter ``verify`` before it is handed back (status
-"redetected"). Re-detection runs only while lost. An accepted region's state carries where the
-vote saw the target (``TrackState.seen``: the matching cells), which keeps the depth feature off
-an occluder.
+pose is kept (the low-DOF one on a tie). While lost, each frame
+first retries from the last good pose, then runs the :mod:`~.redetect` detector over the whole
+frame; a candidate is refined by the wrapped tracker on the same frame and must pass the detector's
+stricter ``verify`` before it is handed back (status "redetected"). Re-detection runs only while
+lost. An accepted region's state carries where the vote saw the target (``TrackState.seen``: the
+matching cells), which keeps the depth feature off an occluder.
 """
 
 from __future__ import annotations
@@ -31,7 +30,7 @@ import numpy as np
 
 from uvs.errors import ParameterError
 from uvs.protocols import Frame, Tracker, TrackState
-from uvs.tracking.guard import FULL_VIEW, FailureDetector, distortion
+from uvs.tracking.guard import FULL_VIEW, FailureDetector
 from uvs.tracking.images import frame_array
 from uvs.tracking.redetect import KeypointDetector, MatchDetector
 from uvs.tracking.regions import CANONICAL, parse_region, region_center
@@ -186,19 +185,14 @@ class Recovering:
         return replace(fit.state, status="redetected")
 
     def _attempt(self, arr: np.ndarray, corners: np.ndarray) -> Fit | None:
-        """The wrapped tracker's pose refined from ``corners`` on this frame (unless it changed
-        their shape by more than the detector's ``max_distortion``), or ``corners`` themselves,
-        if one passes the detector's ``verify``."""
+        """The wrapped tracker's pose refined from ``corners`` on this frame, or ``corners``
+        themselves, if one passes the detector's ``verify``."""
         try:
             self.tracker.reinitialize(arr, corners)
         except ParameterError:  # e.g. a detection partly outside the image for a box tracker
             return None
         refined = self.tracker.update(arr)
-        quad = self._quad(refined.corners)
-        # a refinement fine-tunes the candidate; one that bends it beyond a frame's change of
-        # shape ran off into perspective, even if its cells still match
-        kept = distortion(self._quad(corners), quad) <= self.detector.max_distortion
-        if refined.ok and kept and self.detector.verify(arr, quad) is None:
+        if refined.ok and self.detector.verify(arr, self._quad(refined.corners)) is None:
             return self._fit(refined)
         if len(corners) == 4 and self.detector.verify(arr, corners) is None:
             self.tracker.reinitialize(arr, corners)
