@@ -15,8 +15,8 @@ rate, how long a run's velocity step lasts (:attr:`WamClient.clock`) and how lon
 to settle, so a simulation slower than real time moves the arm as the real one; the client starts
 once /clock has reached it (ROS time is 0 until then). Staleness stays on the wall clock: the
 simulation publishes joint states even while its clock waits for a camera frame, so stale ones
-mean it died, and a clock that stands still for
-:data:`~uvs.sim.pacing.CLOCK_STALL` s means it hangs (:class:`~uvs.sim.pacing.FollowedClock`).
+mean it died, and a clock that stands still for :data:`~uvs.sim.pacing.CLOCK_STALL` s means it
+hangs (:class:`~uvs.sim.pacing.FollowedClock`).
 """
 
 from __future__ import annotations

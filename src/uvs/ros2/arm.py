@@ -15,9 +15,9 @@ watchdog sends zeros and ends the stream as soon as its joint states are older t
 
 On a node with ``use_sim_time`` (a simulation's ``/clock``) a run's waits (:attr:`Ros2Arm.clock`)
 and a move's deadline are on the node's ROS time, and the client starts once /clock has reached
-it (ROS time is 0 until then); staleness stays on the wall clock (the
-simulation publishes joint states while its clock waits for a camera frame; one whose clock
-stands still for :data:`~uvs.sim.pacing.CLOCK_STALL` s hangs).
+it (ROS time is 0 until then); staleness stays on the wall clock (the simulation publishes joint
+states while its clock waits for a camera frame; one whose clock stands still for
+:data:`~uvs.sim.pacing.CLOCK_STALL` s hangs).
 """
 
 from __future__ import annotations
