@@ -206,9 +206,9 @@ def make_tracker(
     partial = None
     if fallback is not False:  # ESM on a translation of the last good warp, robust to PARTIAL_KEPT
         translation = Model(TRANSLATION, appearance, params.resolution, params.inset)
-        search = ESM(translation, params.max_iterations, params.epsilon, True, PARTIAL_KEPT)
+        shift = ESM(translation, params.max_iterations, params.epsilon, True, PARTIAL_KEPT)
         # no score of its own: the partly hidden patch scores low; the failure detector judges it
-        partial = RegistrationTracker(search, -np.inf, params.blur_sigma, params.point_size)
+        partial = RegistrationTracker(shift, -np.inf, params.blur_sigma, params.point_size)
     return _recovering(tracker, True if redetect is None else redetect, params.point_size, partial)
 
 
