@@ -19,7 +19,13 @@ from uvs.control.records import StepRecord
 from uvs.control.servo import Servo, ServoConfig
 from uvs.control.stop import StopSignal
 from uvs.features.layout import FeatureLayout
-from uvs.interface.gui import PANEL_HEIGHT, QuitRequested, TaskGUI, corners_problem
+from uvs.interface.gui import (
+    PANEL_HEIGHT,
+    PickedTask,
+    QuitRequested,
+    TaskGUI,
+    corners_problem,
+)
 from uvs.interface.overlay import (
     BANNER_COLOR,
     OverlayView,
@@ -36,6 +42,7 @@ from uvs.sim.scenes import scene
 
 W, H = 640, 480
 TIMEOUT = 30.0  # s for anything the GUI or X server has to do; generous on purpose
+RETRY = 5.0  # s after which an automatic user presses a key again that the GUI shows no sign of
 WAYPOINTS_UV = np.array([[100.0, 300.0], [200.0, 260.0], [300.0, 240.0], [420.0, 250.0]])
 DEPTHS = np.array([0.9, 0.8, 0.7, 0.6])
 
@@ -218,6 +225,41 @@ class Xdo:
         ).stdout  # fmt: skip
         return cv2.imdecode(np.frombuffer(png, np.uint8), cv2.IMREAD_COLOR)[..., ::-1]
 
+    def shown(self) -> np.ndarray | None:
+        """The window's image and help panel as the screen shows them (RGB), None if undrawn.
+
+        Mapped while the machine is loaded, with no window manager, a Qt window can miss its
+        first expose and stay undrawn for good (seen under Xvfb); a window all black is
+        unmapped and mapped again, which exposes it once its GUI handles events.
+        """
+        u, v = self.origin()
+        view = self.screenshot()[v : v + H + PANEL_HEIGHT, u : u + W]
+        if view.any():
+            return view
+        self._run("windowunmap", "--sync", self.id)
+        self._run("windowmap", "--sync", self.id)
+        return None
+
+    def panel_changes(self) -> Callable[[], bool]:
+        """A condition: the help panel no longer shows what it shows now (the GUI, in another
+        process, took an input)."""
+        before = wait_for(lambda: (view := self.shown()) is not None and (view,))[0][H:]
+
+        def changed() -> bool:
+            now = self.shown()
+            return now is not None and not np.array_equal(now[H:], before)
+
+        return changed
+
+    def key_taken(self, name: str) -> None:
+        """Press a key in another process's window until its help panel shows it was taken
+        (only for a key a second press of which changes nothing more)."""
+        act(lambda: self.key(name), self.panel_changes(), again=True)
+
+    def click_taken(self, u: float, v: float) -> None:
+        """Click in another process's window and wait until its help panel shows the click."""
+        act(lambda: self.click(u, v), self.panel_changes())
+
 
 def wait_for(condition: Callable[[], object], timeout: float = TIMEOUT) -> object:
     """Poll ``condition`` until it is truthy; fail after ``timeout`` seconds."""
@@ -228,6 +270,21 @@ def wait_for(condition: Callable[[], object], timeout: float = TIMEOUT) -> objec
             return value
         time.sleep(0.02)
     raise TimeoutError(f"gave up waiting after {timeout:g} s")
+
+
+def act(action: Callable[[], None], done: Callable[[], object], again: bool = False) -> None:
+    """``action()``, then wait until ``done()``. With ``again`` the action is repeated every
+    ``RETRY`` s until then: for a key the GUI did not get (rarely, under load, one is lost), and
+    only where a second press would change nothing more."""
+    deadline = time.monotonic() + TIMEOUT
+    while True:
+        action()
+        try:
+            wait_for(done, RETRY if again else TIMEOUT)
+            return
+        except TimeoutError:
+            if time.monotonic() > deadline:
+                raise
 
 
 class DeadlineCamera:
@@ -274,24 +331,39 @@ def drive(script: Callable[[], None], abort: threading.Event) -> Future:
 
 def mark_point(x: Xdo, gui: TaskGUI, uv: np.ndarray) -> None:
     """The user presses ``p`` and clicks ``uv`` on the end effector; the GUI wants the target."""
-    x.key("p")
-    wait_for(lambda: gui.stage == "point")
-    x.click(*uv)
-    wait_for(lambda: gui.stage == "target")
+    act(lambda: x.key("p"), lambda: gui.stage == "point", again=True)
+    click(x, gui, uv)
+    assert gui.stage == "target", gui.message
 
 
-def pick_while(script: Callable[[], None], gui: TaskGUI, abort: threading.Event):  # noqa: ANN201
-    """``gui.pick()`` here while the user's ``script`` runs; the selection, window closed."""
-    done = drive(script, abort)
+def click(x: Xdo, gui: TaskGUI, uv: np.ndarray) -> None:
+    """Click ``uv`` and wait until the GUI took it (its prompt or message changed)."""
+    before = gui.prompt(), gui.message
+    act(lambda: x.click(*uv), lambda: (gui.prompt(), gui.message) != before)
+
+
+def pick_while(
+    script: Callable[[threading.Event], None], gui: TaskGUI, abort: threading.Event
+) -> PickedTask:
+    """``gui.pick()`` here while the user's ``script`` runs, told when the pick returned; the
+    selection, window closed."""
+    picked = threading.Event()
+    done = drive(lambda: script(picked), abort)
     try:
         selection = gui.pick()
     except TimeoutError:
         done.result(timeout=TIMEOUT)  # the user's failure, if it was theirs, says more
         raise
     finally:
+        picked.set()
         gui.close()
     done.result(timeout=TIMEOUT)
     return selection
+
+
+def confirm(x: Xdo, picked: threading.Event) -> None:
+    """Press Enter until the pick returned."""
+    act(lambda: x.key("Return"), picked.is_set, again=True)
 
 
 def marker_uv(world: MujocoWorld, q: np.ndarray | None = None) -> np.ndarray:
@@ -308,19 +380,17 @@ def test_pick_a_point_and_a_target_by_clicking(x_env, world):
     gui = TaskGUI(DeadlineCamera(world.camera("center"), abort), window="uvs pick test")
     x = Xdo(x_env, gui.window)
 
-    def user() -> None:
-        x.key("Return")  # too early: refused, nothing returned
-        wait_for(lambda: "not ready" in gui.message)
-        x.key("p")
-        wait_for(lambda: gui.stage == "point")
-        x.click(tool[0], H + PANEL_HEIGHT / 2)  # on the help panel: outside the image
-        wait_for(lambda: "refused" in gui.message)
-        assert gui.stage == "point"
-        x.click(*tool)
-        wait_for(lambda: gui.stage == "target")
-        x.click(*target)
-        wait_for(lambda: gui.stage == "confirm")
-        x.key("Return")
+    def user(picked: threading.Event) -> None:
+        # too early: refused, nothing returned
+        act(lambda: x.key("Return"), lambda: "not ready" in gui.message, again=True)
+        act(lambda: x.key("p"), lambda: gui.stage == "point", again=True)
+        click(x, gui, np.array([tool[0], H + PANEL_HEIGHT / 2]))  # the help panel: not the image
+        assert "refused" in gui.message and gui.stage == "point"
+        click(x, gui, tool)
+        assert gui.stage == "target"
+        click(x, gui, target)
+        assert gui.stage == "confirm"
+        confirm(x, picked)
 
     selection = pick_while(user, gui, abort)
     assert selection.task == "point-to-point"
@@ -349,11 +419,11 @@ def test_pick_on_the_webcam_backend(x_env, tmp_path):
     x = Xdo(x_env, gui.window)
     tool, target = np.array([200.0, 150.0]), np.array([420.0, 330.0])
 
-    def user() -> None:
+    def user(picked: threading.Event) -> None:
         mark_point(x, gui, tool)
-        x.click(*target)
-        wait_for(lambda: gui.stage == "confirm")
-        x.key("Return")
+        click(x, gui, target)
+        assert gui.stage == "confirm"
+        confirm(x, picked)
 
     try:
         selection = pick_while(user, gui, abort)
@@ -373,14 +443,13 @@ def test_pick_a_tracked_target_region_by_its_corners(x_env, world):
     gui = TaskGUI(DeadlineCamera(world.camera("center"), abort), window="uvs target test")
     x = Xdo(x_env, gui.window)
 
-    def user() -> None:
+    def user(picked: threading.Event) -> None:
         mark_point(x, gui, tool)
-        x.key("t")
-        wait_for(lambda: gui.stage == "target-corners")
+        act(lambda: x.key("t"), lambda: gui.stage == "target-corners", again=True)
         for corner in corners:
-            x.click(*corner)
-        wait_for(lambda: gui.stage == "confirm")
-        x.key("Return")
+            click(x, gui, corner)
+        assert gui.stage == "confirm"
+        confirm(x, picked)
 
     selection = pick_while(user, gui, abort)
     np.testing.assert_allclose(selection.region[0], tool, atol=2)
@@ -398,19 +467,17 @@ def test_four_corners_degenerate_then_good(x_env, world):
     good = c + np.array([[-20.0, -20.0], [20.0, -20.0], [20.0, 20.0], [-20.0, 20.0]])
     collinear = c + np.array([[-20.0, 0.0], [0.0, 0.0], [20.0, 0.0], [0.0, 20.0]])
 
-    def user() -> None:
-        x.key("c")
-        wait_for(lambda: gui.stage == "corners")
+    def user(picked: threading.Event) -> None:
+        act(lambda: x.key("c"), lambda: gui.stage == "corners", again=True)
         for corner in collinear:
-            x.click(*corner)
-        wait_for(lambda: "degenerate" in gui.message)
-        assert gui.stage == "corners"
+            click(x, gui, corner)
+        assert "degenerate" in gui.message and gui.stage == "corners"
         for corner in good:
-            x.click(*corner)
-        wait_for(lambda: gui.stage == "target")
-        x.click(100, 100)
-        wait_for(lambda: gui.stage == "confirm")
-        x.key("g")
+            click(x, gui, corner)
+        assert gui.stage == "target"
+        click(x, gui, np.array([100.0, 100.0]))
+        assert gui.stage == "confirm"
+        act(lambda: x.key("g"), picked.is_set, again=True)
 
     selection = pick_while(user, gui, abort)
     np.testing.assert_allclose(selection.region, good, atol=2)
@@ -422,11 +489,13 @@ def test_four_corners_degenerate_then_good(x_env, world):
 def test_q_while_picking_quits(x_env, world):
     abort = threading.Event()
     gui = TaskGUI(DeadlineCamera(world.camera("center"), abort), window="uvs quit test")
-    done = drive(lambda: Xdo(x_env, gui.window).key("q"), abort)
+    quit_ = threading.Event()
+    done = drive(lambda: act(lambda: Xdo(x_env, gui.window).key("q"), quit_.is_set, True), abort)
     try:
         with pytest.raises(QuitRequested, match="quit"):
             gui.pick()
     finally:
+        quit_.set()
         gui.close()
     done.result(timeout=TIMEOUT)
 
@@ -450,12 +519,13 @@ def test_a_screenshot_shows_the_waypoints_where_they_project(x_env, world):
     expected = waypoint_colors(view)
     try:
         gui.on_frame(frame, view)
-        origin = x.origin()
 
         def shown() -> bool:
             gui.on_frame(frame, view)
-            shot = x.screenshot()
-            colours = np.array([at(shot, origin + uv) for uv in view.waypoints_uv[:-1]])
+            shot = x.shown()
+            if shot is None:
+                return False
+            colours = np.array([at(shot, uv) for uv in view.waypoints_uv[:-1]])
             return np.array_equal(colours, expected[:-1])  # the last one is under the target
 
         wait_for(shown)
@@ -493,13 +563,11 @@ def _run_under_keys(x_env, world, keys: Callable[[Xdo, TaskGUI], None]) -> TaskG
 @needs_render
 def test_run_keys_pause_resume_and_stop(x_env, world):
     def user(x: Xdo, gui: TaskGUI) -> None:
-        x.key("space")
-        wait_for(lambda: gui.paused)
+        act(lambda: x.key("space"), lambda: gui.paused, again=True)
         # pausing stopped the arm: its controller holds instead of following the velocity
         assert world.arm.controller.mode == "position"
-        x.key("space")
-        wait_for(lambda: not gui.paused)
-        x.key("s")
+        act(lambda: x.key("space"), lambda: not gui.paused, again=True)
+        act(lambda: x.key("s"), lambda: gui.stop.requested, again=True)
 
     gui = _run_under_keys(x_env, world, user)
     assert (gui.stop.reason, gui.paused) == ("stop key", False)
@@ -509,9 +577,8 @@ def test_run_keys_pause_resume_and_stop(x_env, world):
 @needs_render
 def test_quit_while_paused_ends_the_pause_and_requests_the_stop(x_env, world):
     def user(x: Xdo, gui: TaskGUI) -> None:
-        x.key("space")
-        wait_for(lambda: gui.paused)
-        x.key("q")
+        act(lambda: x.key("space"), lambda: gui.paused, again=True)
+        act(lambda: x.key("q"), lambda: gui.stop.requested, again=True)
 
     gui = _run_under_keys(x_env, world, user)
     assert (gui.stop.reason, gui.paused) == ("quit", False)
@@ -550,15 +617,19 @@ def test_pick_then_run_to_the_target_under_the_gui(x_env, tmp_path):
     gui = TaskGUI(camera, window="uvs run test")
     x = Xdo(x_env, gui.window)
 
+    picked = threading.Event()
+
     def user() -> None:
         mark_point(x, gui, tool)
-        x.click(*goal[:2])
-        wait_for(lambda: gui.stage == "confirm")
-        x.key("Return")
+        click(x, gui, goal[:2])
+        confirm(x, picked)
 
     done = drive(user, abort)
     try:
-        selection = gui.pick()
+        try:
+            selection = gui.pick()
+        finally:
+            picked.set()
         done.result(timeout=TIMEOUT)
         layout = w.sensor.layout
         J0 = explore_jacobian(w.arm, w.sensor)
@@ -608,27 +679,22 @@ def test_uvs_demo_gui_end_to_end(xvfb_display, tmp_path):
     )
     x = Xdo(xvfb_display, ": camera center")  # the pick window of camera center
     try:
-        x.id  # noqa: B018 (waits until the window is mapped)
-        time.sleep(1.0)
-        x.key("c")
+        x.key_taken("c")
         for corner in corners:
-            time.sleep(0.5)
-            x.click(*corner)
-        time.sleep(0.5)
-        x.click(*goal)
-        time.sleep(0.5)
-        x.key("Return")
+            x.click_taken(*corner)
+        x.click_taken(*goal)
+        x.key_taken("Return")  # the panel shows the run
         target_seen = False
         deadline = time.monotonic() + RUN_TIMEOUT
         while demo.poll() is None and time.monotonic() < deadline:  # the target overlay
             time.sleep(1.0)
-            x._id = None  # the run may show a new window after the pick
             try:
-                origin = x.origin()
-            except (KeyError, TimeoutError):
+                shot = x.shown()
+            except (KeyError, TimeoutError):  # the window closed at the end of the run
+                break
+            if shot is None:
                 continue
-            shot = x.screenshot()
-            u, v = np.round(goal + origin).astype(int)
+            u, v = np.round(goal).astype(int)
             ring = shot[v - 12 : v + 13, u - 12 : u + 13].reshape(-1, 3)
             if np.any(np.all(np.abs(ring.astype(int) - TARGET_COLOR) < 40, axis=1)):
                 target_seen = True

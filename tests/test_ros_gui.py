@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import missing_dependency
-from test_gui import TIMEOUT, Xdo, wait_for
+from test_gui import TIMEOUT, Xdo, act, wait_for
 from test_ros import LOADED, RUN_TIMEOUT, stop_node
 
 from uvs.interface.gui import PANEL_HEIGHT
@@ -124,14 +124,11 @@ def _task() -> tuple[np.ndarray, np.ndarray]:
 
 
 def _pick(x: Xdo, corners: np.ndarray, target: Callable[[], None]) -> None:
-    """c, the four corners, then ``target()`` clicks the target; paced so the GUI sees each."""
-    x.key("c")
+    """c, the four corners, then ``target()`` clicks the target; each seen taken before the next."""
+    x.key_taken("c")
     for corner in corners:
-        time.sleep(0.4)
-        x.click(*corner)
-    time.sleep(0.4)
+        x.click_taken(*corner)
     target()
-    time.sleep(0.4)
 
 
 def test_servo_gui_picks_pauses_and_reaches(xvfb_display: str, ros_home: Path) -> None:
@@ -156,21 +153,20 @@ def test_servo_gui_picks_pauses_and_reaches(xvfb_display: str, ros_home: Path) -
             x.id  # noqa: B018 (waits until the window is mapped)
             shown = time.monotonic()
             wait_for(lambda: joints.recorded_after(shown))
-            x.key("Return")  # nothing picked yet: refused
-            x.key("c")
-            x.click(corners[0, 0], 480 + PANEL_HEIGHT / 2)  # on the help panel: refused
-            time.sleep(0.4)
-            x.key("Return")  # still nothing complete
+            x.key_taken("Return")  # nothing picked yet: refused
+            x.key_taken("c")
+            x.click_taken(corners[0, 0], 480 + PANEL_HEIGHT / 2)  # on the help panel: refused
+            x.key_taken("Return")  # still nothing complete
             time.sleep(1.5)
             assert joints.moved(shown) < STILL
-            _pick(x, corners, lambda: x.click(*goal[:2]))
-            x.key("Return")
+            _pick(x, corners, lambda: x.click_taken(*goal[:2]))
+            x.key_taken("Return")
             _wait_log(log, "step   2", servo, RUN_TIMEOUT)  # exploration done, servoing
-            x.key("space")
+            x.key_taken("space")
             paused = time.monotonic()
             time.sleep(2.0)
             assert joints.moved(paused + 0.5, paused + 2.0) < STILL  # stopped and held
-            x.key("space")
+            x.key_taken("space")
             resumed = time.monotonic()
             assert servo.wait(timeout=RUN_TIMEOUT) == 0, log.read_text()[-3000:]
         finally:
@@ -207,15 +203,15 @@ def test_up_gui_refuses_a_target_without_depth_and_stops_on_s(
         watcher = _watch({**env, **ros_environment("127.0.0.1", port, ros_home)}, joints.path)
         shown = time.monotonic()
         wait_for(lambda: joints.recorded_after(shown))
-        _pick(x, corners, lambda: x.click(*goal[:2]))  # the goal pixel shows the background
-        x.key("Return")
+        _pick(x, corners, lambda: x.click_taken(*goal[:2]))  # the goal shows the background
+        x.key_taken("Return")
         time.sleep(2.0)
         assert joints.moved(shown) < STILL
-        _pick(x, corners, lambda: x.click(320, 440))  # on the floor
-        x.key("Return")
+        _pick(x, corners, lambda: x.click_taken(320, 440))  # on the floor
+        x.key_taken("Return")
         started = time.monotonic()
         wait_for(lambda: joints.moved(started) > 10 * STILL)  # exploring
-        x.key("s")
+        act(lambda: x.key("s"), lambda: up.poll() is not None, again=True)
         assert up.wait(timeout=TIMEOUT) == 1
     finally:
         if watcher is not None:
@@ -246,13 +242,12 @@ def test_servo_gui_follows_a_tracked_target_region(xvfb_display: str, ros_home: 
         x.id  # noqa: B018 (waits until the window is mapped)
 
         def target_region() -> None:
-            x.key("t")
+            x.key_taken("t")
             for corner in patch:
-                time.sleep(0.4)
-                x.click(*corner)
+                x.click_taken(*corner)
 
         _pick(x, corners, target_region)
-        x.key("Return")
+        x.key_taken("Return")
         _wait_log(log, "step   2", servo, RUN_TIMEOUT)
         assert system.advertised("/uvs/tracked_target")
         assert servo.wait(timeout=RUN_TIMEOUT) == 0, log.read_text()[-3000:]
