@@ -212,9 +212,11 @@ class Xdo:
         self._run("mousemove", "--window", self.id, str(round(u)), str(round(v)), "click", "1")
 
     def origin(self) -> np.ndarray:
-        geometry = dict(
-            line.split("=") for line in self._run("getwindowgeometry", "--shell", self.id).split()
-        )
+        """The window's top-left corner on the screen; LookupError once it is gone."""
+        out = self._run("getwindowgeometry", "--shell", self.id)
+        geometry = dict(line.split("=") for line in out.split())
+        if "X" not in geometry:
+            raise LookupError(f"no window {self.name!r} any more")
         return np.array([int(geometry["X"]), int(geometry["Y"])])
 
     def screenshot(self) -> np.ndarray:
@@ -241,12 +243,15 @@ class Xdo:
         return None
 
     def panel_changes(self) -> Callable[[], bool]:
-        """A condition: the help panel no longer shows what it shows now (the GUI, in another
-        process, took an input)."""
+        """A condition: the help panel no longer shows what it shows now, or the window closed
+        (the GUI, in another process, took an input)."""
         before = wait_for(lambda: (view := self.shown()) is not None and (view,))[0][H:]
 
         def changed() -> bool:
-            now = self.shown()
+            try:
+                now = self.shown()
+            except LookupError:  # the window is gone
+                return True
             return now is not None and not np.array_equal(now[H:], before)
 
         return changed
@@ -690,7 +695,7 @@ def test_uvs_demo_gui_end_to_end(xvfb_display, tmp_path):
             time.sleep(1.0)
             try:
                 shot = x.shown()
-            except (KeyError, TimeoutError):  # the window closed at the end of the run
+            except LookupError:  # the window closed at the end of the run
                 break
             if shot is None:
                 continue

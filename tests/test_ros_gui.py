@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import missing_dependency
-from test_gui import TIMEOUT, Xdo, act, wait_for
+from test_gui import TIMEOUT, Xdo, wait_for
 from test_ros import LOADED, RUN_TIMEOUT, stop_node
 
 from uvs.interface.gui import PANEL_HEIGHT
@@ -211,7 +211,7 @@ def test_up_gui_refuses_a_target_without_depth_and_stops_on_s(
         x.key_taken("Return")
         started = time.monotonic()
         wait_for(lambda: joints.moved(started) > 10 * STILL)  # exploring
-        act(lambda: x.key("s"), lambda: up.poll() is not None, again=True)
+        x.key_taken("s")
         assert up.wait(timeout=TIMEOUT) == 1
     finally:
         if watcher is not None:
