@@ -35,6 +35,7 @@ STARTUP = 90.0  # s: a bound on a node's start (imports, MuJoCo), not an expecta
 # (still: drift of a held joint, locked: locked joints' deviation, travel: extra travel while
 # the hold engages), in rad.
 SLACK = {"kinematic": (1e-6, 1e-6, 0.0), "mujoco": (1e-4, 5e-3, 0.01)}
+DELIVERY = 0.1  # s: a message may reach the node this late on a loaded machine
 SETTLE_TIMEOUT = 20.0  # s of wall time: generous, a loaded machine slows the simulated node
 # Flags for the end-to-end runs that are about reaching, not about the watchdogs: on a loaded
 # 2-core machine (other tests, Xvfb, the MuJoCo node) the processes can stall past the default
@@ -408,11 +409,11 @@ def test_killed_client_makes_the_node_hold(client, tmp_path: Path) -> None:  # n
         q_later = client.joint_positions()[0]
     finally:
         victim.kill()
-    # after its last message (<= one 50 Hz client period before the kill, and before the state
-    # read after the kill) the arm moves 0.2 rad/s for at most 0.3 s + one 2 ms control period
-    # of the node's time (MuJoCo: plus the stop from 0.2 rad/s under the position PID)
+    # after its last message (sent <= one 50 Hz client period before the kill, and reaching the
+    # node up to DELIVERY later) the arm moves 0.2 rad/s for at most 0.3 s + one 2 ms control
+    # period of the node's time (MuJoCo: plus the stop from 0.2 rad/s under the position PID)
     still, _, travel = SLACK[client.physics]
-    assert 0.0 <= q_after - q_kill <= 0.2 * (0.3 + 0.002 + 0.02) + travel
+    assert 0.0 <= q_after - q_kill <= 0.2 * (0.3 + 0.002 + 0.02 + DELIVERY) + travel
     assert q_after - q_kill > 0.2 * 0.15  # it kept going towards the timeout, not stopping
     assert abs(q_later - q_after) < still  # and holds
 
