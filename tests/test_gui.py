@@ -337,14 +337,14 @@ def drive(script: Callable[[], None], abort: threading.Event) -> Future:
 def mark_point(x: Xdo, gui: TaskGUI, uv: np.ndarray) -> None:
     """The user presses ``p`` and clicks ``uv`` on the end effector; the GUI wants the target."""
     act(lambda: x.key("p"), lambda: gui.stage == "point", again=True)
-    click(x, gui, uv)
-    assert gui.stage == "target", gui.message
+    click(x, gui, uv, lambda: gui.stage == "target")
 
 
-def click(x: Xdo, gui: TaskGUI, uv: np.ndarray) -> None:
-    """Click ``uv`` and wait until the GUI took it (its prompt or message changed)."""
+def click(x: Xdo, gui: TaskGUI, uv: np.ndarray, until: Callable[[], bool] | None = None) -> None:
+    """Click ``uv`` and wait until ``until()``, by default until the GUI took the click (its
+    prompt or message changed; the GUI thread may still be handling it)."""
     before = gui.prompt(), gui.message
-    act(lambda: x.click(*uv), lambda: (gui.prompt(), gui.message) != before)
+    act(lambda: x.click(*uv), until or (lambda: (gui.prompt(), gui.message) != before))
 
 
 def pick_while(
@@ -389,12 +389,11 @@ def test_pick_a_point_and_a_target_by_clicking(x_env, world):
         # too early: refused, nothing returned
         act(lambda: x.key("Return"), lambda: "not ready" in gui.message, again=True)
         act(lambda: x.key("p"), lambda: gui.stage == "point", again=True)
-        click(x, gui, np.array([tool[0], H + PANEL_HEIGHT / 2]))  # the help panel: not the image
-        assert "refused" in gui.message and gui.stage == "point"
-        click(x, gui, tool)
-        assert gui.stage == "target"
-        click(x, gui, target)
-        assert gui.stage == "confirm"
+        panel = np.array([tool[0], H + PANEL_HEIGHT / 2])  # on the help panel: not the image
+        click(x, gui, panel, lambda: "refused" in gui.message)
+        assert gui.stage == "point"
+        click(x, gui, tool, lambda: gui.stage == "target")
+        click(x, gui, target, lambda: gui.stage == "confirm")
         confirm(x, picked)
 
     selection = pick_while(user, gui, abort)
@@ -426,8 +425,7 @@ def test_pick_on_the_webcam_backend(x_env, tmp_path):
 
     def user(picked: threading.Event) -> None:
         mark_point(x, gui, tool)
-        click(x, gui, target)
-        assert gui.stage == "confirm"
+        click(x, gui, target, lambda: gui.stage == "confirm")
         confirm(x, picked)
 
     try:
@@ -451,9 +449,9 @@ def test_pick_a_tracked_target_region_by_its_corners(x_env, world):
     def user(picked: threading.Event) -> None:
         mark_point(x, gui, tool)
         act(lambda: x.key("t"), lambda: gui.stage == "target-corners", again=True)
-        for corner in corners:
+        for corner in corners[:-1]:
             click(x, gui, corner)
-        assert gui.stage == "confirm"
+        click(x, gui, corners[-1], lambda: gui.stage == "confirm")
         confirm(x, picked)
 
     selection = pick_while(user, gui, abort)
@@ -474,14 +472,14 @@ def test_four_corners_degenerate_then_good(x_env, world):
 
     def user(picked: threading.Event) -> None:
         act(lambda: x.key("c"), lambda: gui.stage == "corners", again=True)
-        for corner in collinear:
+        for corner in collinear[:-1]:
             click(x, gui, corner)
-        assert "degenerate" in gui.message and gui.stage == "corners"
-        for corner in good:
+        click(x, gui, collinear[-1], lambda: "degenerate" in gui.message)
+        assert gui.stage == "corners"
+        for corner in good[:-1]:
             click(x, gui, corner)
-        assert gui.stage == "target"
-        click(x, gui, np.array([100.0, 100.0]))
-        assert gui.stage == "confirm"
+        click(x, gui, good[-1], lambda: gui.stage == "target")
+        click(x, gui, np.array([100.0, 100.0]), lambda: gui.stage == "confirm")
         act(lambda: x.key("g"), picked.is_set, again=True)
 
     selection = pick_while(user, gui, abort)
@@ -626,7 +624,7 @@ def test_pick_then_run_to_the_target_under_the_gui(x_env, tmp_path):
 
     def user() -> None:
         mark_point(x, gui, tool)
-        click(x, gui, goal[:2])
+        click(x, gui, goal[:2], lambda: gui.stage == "confirm")
         confirm(x, picked)
 
     done = drive(user, abort)
