@@ -258,7 +258,7 @@ class Xdo:
 
     def key_taken(self, name: str) -> None:
         """Press a key in another process's window until its help panel shows it was taken
-        (only for a key a second press of which changes nothing more)."""
+        (pressed again as :func:`act` does)."""
         act(lambda: self.key(name), self.panel_changes(), again=True)
 
     def click_taken(self, u: float, v: float) -> None:
@@ -279,8 +279,9 @@ def wait_for(condition: Callable[[], object], timeout: float = TIMEOUT) -> objec
 
 def act(action: Callable[[], None], done: Callable[[], object], again: bool = False) -> None:
     """``action()``, then wait until ``done()``. With ``again`` the action is repeated every
-    ``RETRY`` s until then: for a key the GUI did not get (rarely, under load, one is lost), and
-    only where a second press would change nothing more."""
+    ``RETRY`` s until then: for a key the GUI did not get (rarely, under load, one is lost). A
+    toggle (space) pressed again after a press only delayed that long flips twice: the test then
+    fails on what follows; it cannot pass wrongly."""
     deadline = time.monotonic() + TIMEOUT
     while True:
         action()
