@@ -12,12 +12,12 @@ enough to move the last good pose by. Its pose passes the same checks except tha
 target may show (``FailureDetector.partial_visible``); in full view (``guard.FULL_VIEW``) a kept
 shape may be a wrong one, so there it must match as strongly as a re-detected pose. Once
 the target is partly hidden it is tried beside an accepted full fit too, and the better-matching
-pose is kept (the low-DOF one on a tie). While lost, each frame
-first retries from the last good pose, then runs the :mod:`~.redetect` detector over the whole
-frame; a candidate is refined by the wrapped tracker on the same frame and must pass the detector's
-stricter ``verify`` before it is handed back (status "redetected"). Re-detection runs only while
-lost. An accepted region's state carries where the vote saw the target (``TrackState.seen``: the
-matching cells), which keeps the depth feature off an occluder.
+pose is kept (the low-DOF one on a tie). While lost, each frame first retries from the last good
+pose, then runs the :mod:`~.redetect` detector over the whole frame; a candidate is refined by the
+wrapped tracker on the same frame and must pass the detector's stricter ``verify`` before it is
+handed back (status "redetected"). Re-detection runs only while lost. An accepted region's state
+carries where the vote saw the target (``TrackState.seen``: the matching cells), which keeps the
+depth feature off an occluder.
 """
 
 from __future__ import annotations
