@@ -124,6 +124,21 @@ def test_the_run_video_writes_the_frames_it_is_given_with_the_region(tmp_path):
         assert gif.n_frames == 3 and gif.size == (W // 2, H // 2)  # frames 0, 2, 4, halved
 
 
+def test_a_frame_after_the_close_is_dropped(tmp_path):
+    """The tracking thread may hand over one more frame after the run closed the video: it does
+    not start a new file over the finished one."""
+    layout = FeatureLayout.points([(W, H)], 1)
+    video = VideoRecorder(tmp_path / "run.mp4", layout)
+    corners = np.array([[40.0, 30.0], [120.0, 30.0], [120.0, 90.0], [40.0, 90.0]])
+    state = TrackState(corners, corners.mean(axis=0), ok=True, score=1.0)
+    for k, image in enumerate(frames(3)):
+        video(0, _frame(image, k / 30), state)
+    video.close()
+    video(0, _frame(frames(1)[0], 1.0), state)
+    assert video.frames_written == 3
+    assert len(read_back(tmp_path / "run.mp4")[1]) == 3
+
+
 def test_the_run_video_shows_the_target_while_exploring(tmp_path):
     """Before the first plan the tracked region and, given the goal, the target are drawn."""
     from uvs.interface.overlay import TARGET_COLOR

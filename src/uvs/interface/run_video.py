@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 from pathlib import Path
 
 import cv2
@@ -23,7 +24,8 @@ class VideoRecorder:
     (:meth:`on_plan`, :meth:`on_step`) for the waypoints and the latest step it draws. Every
     ``gif_every``-th frame, halved, is kept for a GIF. With a ``gui`` (TaskGUI) each frame is also
     shown live, and its keys work. With ``goal`` the target is drawn while exploring too. The
-    file is created at the first frame, so ``path`` may be set until then.
+    file is created at the first frame, so ``path`` may be set until then. A tracking thread may
+    call it while another closes it: a frame that comes after :meth:`close` is dropped.
     """
 
     def __init__(
@@ -43,6 +45,8 @@ class VideoRecorder:
         self.waypoints: np.ndarray | None = None
         self.gif_frames: list[np.ndarray] = []
         self._writer: VideoWriter | None = None
+        self._lock = threading.Lock()  # one frame or the close at a time
+        self._closed = False
         self.frames_written = 0
 
     def on_plan(self, waypoints: np.ndarray, goal: np.ndarray) -> None:
@@ -61,20 +65,25 @@ class VideoRecorder:
             return
         view = self._view(state)
         image = draw_overlay(frame.rgb, view)
-        if self._writer is None:
-            self._writer = VideoWriter(self.path, self.fps)
-        self._writer.write(image)
-        if self.frames_written % self.gif_every == 0:
-            self.gif_frames.append(cv2.resize(image, None, fx=0.5, fy=0.5))
-        self.frames_written += 1
+        with self._lock:
+            if self._closed:
+                return
+            if self._writer is None:
+                self._writer = VideoWriter(self.path, self.fps)
+            self._writer.write(image)
+            if self.frames_written % self.gif_every == 0:
+                self.gif_frames.append(cv2.resize(image, None, fx=0.5, fy=0.5))
+            self.frames_written += 1
         if self.gui is not None:
             self.gui.on_frame(frame, view)
 
     def close(self, gif: Path | None = None) -> None:
         """Finish the MP4 (and write the GIF, if asked and any frame was kept)."""
-        if self._writer is not None:
-            self._writer.close()
-            self._writer = None
+        with self._lock:
+            self._closed = True
+            if self._writer is not None:
+                self._writer.close()
+                self._writer = None
         if gif is not None and self.gif_frames:
             images = [Image.fromarray(f) for f in self.gif_frames]
             duration = int(1000 * self.gif_every / self.fps)
