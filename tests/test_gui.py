@@ -178,6 +178,7 @@ class Xdo:
         self.env = {"DISPLAY": display, "PATH": "/usr/bin:/bin"}
         self.name = window
         self._id: str | None = None
+        self._drawn = False  # the window was seen drawn
 
     def _run(self, *args: str) -> str:
         out = subprocess.run(
@@ -231,15 +232,18 @@ class Xdo:
         """The window's image and help panel as the screen shows them (RGB), None if undrawn.
 
         Mapped while the machine is loaded, with no window manager, a Qt window can miss its
-        first expose and stay undrawn for good (seen under Xvfb); a window all black is
-        unmapped and mapped again, which exposes it once its GUI handles events.
+        first expose and stay undrawn for good (seen under Xvfb); a window all black that was
+        never drawn is unmapped and mapped again, which exposes it once its GUI handles events.
+        One drawn before and black now is on its way out: it is left alone.
         """
         u, v = self.origin()
         view = self.screenshot()[v : v + H + PANEL_HEIGHT, u : u + W]
         if view.any():
+            self._drawn = True
             return view
-        self._run("windowunmap", "--sync", self.id)
-        self._run("windowmap", "--sync", self.id)
+        if not self._drawn:
+            self._run("windowunmap", "--sync", self.id)
+            self._run("windowmap", "--sync", self.id)
         return None
 
     def panel_changes(self) -> Callable[[], bool]:
@@ -252,7 +256,9 @@ class Xdo:
                 now = self.shown()
             except LookupError:  # the window is gone
                 return True
-            return now is not None and not np.array_equal(now[H:], before)
+            if now is None:  # drawn before (``before``), black now: closing
+                return True
+            return not np.array_equal(now[H:], before)
 
         return changed
 
