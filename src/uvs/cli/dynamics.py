@@ -59,7 +59,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--seconds",
         type=Number(float, 0, MAX_SECONDS, low_open=True),
         default=120.0,
-        help="Fourier / ROS duration",
+        help="Fourier duration; over ROS the recording's (s)",
     )
     collect.add_argument("--seed", type=SEED, default=0, help="the excitation's random seed")
     collect.add_argument("--robot", choices=sorted(ROBOTS), default="wam7", help="the robot")
@@ -114,7 +114,8 @@ def run_collect(args: argparse.Namespace) -> int:
     joint = None if args.joint is None else robot.joint_index(args.joint)
     points = gaussian_setpoints(robot, rng, args.count, spread=args.spread, joint=joint)
     if args.source == "ros":
-        data = _collect_over_ros(robot, points, args.seconds)
+        traj = fourier_trajectory(robot, rng) if args.excitation == "fourier" else None
+        data = _collect_over_ros(robot, points, traj, args.seconds)
         if data is None:
             return 1
     else:
@@ -132,28 +133,37 @@ def run_collect(args: argparse.Namespace) -> int:
     return 0
 
 
-def _collect_over_ros(robot, points: np.ndarray, seconds: float):  # noqa: ANN001, ANN202
-    """The joint states recorded while a wam_node drives ``points`` (a Dataset); None, after
-    saying why, when the wam_node failed on the way."""
+def _collect_over_ros(robot, points: np.ndarray, trajectory, seconds: float):  # noqa: ANN001, ANN202
+    """The joint states recorded while a wam_node drives ``points`` (or follows ``trajectory``
+    for ``seconds``), every command through the safety supervisor (a Dataset); None, after
+    saying why, when the wam_node or the supervisor stopped it on the way."""
     from uvs.dynamics.dataset import Dataset
+    from uvs.dynamics.supervised import drive_setpoints, stream_fourier
     from uvs.ros.recording import record_joint_states
     from uvs.ros.wam_client import WamClient
+    from uvs.safety import SafeArm
 
     try:
         client = WamClient(robot, range(robot.dof))  # bounded: its connect timeout
     except Fault as exc:  # no wam_node (or no joint states): nothing moved yet
         raise ParameterError("source", "ros", f"a running wam_node ({exc})") from None
+    arm = SafeArm(client)
 
     def drive() -> None:
-        for q in points:
-            client.move_to(q)
+        if trajectory is None:
+            drive_setpoints(arm, points)
+        else:
+            stream_fourier(arm, trajectory, seconds)
 
     try:
         s = record_joint_states(robot.dof, seconds, drive=drive)
     except (Fault, TimeoutError) as exc:
         print(f"uvs dynamics collect: stopped: {exc}", file=sys.stderr)
         return None
-    meta = {"excitation": "ros", "namespace": "/wam"}
+    finally:
+        client.close()
+    excitation = "setpoints" if trajectory is None else "fourier"
+    meta = {"excitation": excitation, "source": "ros", "namespace": "/wam"}
     return Dataset(robot.name, robot.names, s.time, s.position, s.velocity, s.effort, meta)
 
 
