@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from typing import Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from uvs.control.records import ExploreRecord
 from uvs.control.stop import StopRequested, StopSignal
 from uvs.errors import ParameterError
 from uvs.protocols import Arm, FeatureSource
@@ -60,6 +62,7 @@ def explore_jacobian(
     source: FeatureSource,
     config: JacobianConfig | None = None,
     stop: StopSignal | None = None,
+    on_motion: Callable[[ExploreRecord], None] | None = None,
 ) -> np.ndarray:
     """Move each active joint +delta (and -delta) from the start, most distal first.
 
@@ -67,7 +70,8 @@ def explore_jacobian(
     "forward"`` (y(+delta) - y(0)) / delta; the arm returns to the start after each joint.
     Raises ParameterError when an exploratory position would leave the joint limits (before
     anything moves), and StopRequested when ``stop`` is requested between two motions. Joints
-    that barely move the features are found by :func:`weak_joints`.
+    that barely move the features are found by :func:`weak_joints`. ``on_motion`` is told every
+    motion (an :class:`~uvs.control.records.ExploreRecord`) before the arm moves.
     """
     cfg = config or JacobianConfig()
     delta = cfg.delta
@@ -76,16 +80,26 @@ def explore_jacobian(
     signs = (1.0, -1.0) if cfg.order == "central" else (1.0,)
     y0 = None if cfg.order == "central" else source.measure()
     J = np.zeros((source.size, len(q0)))
+    total = len(q0) * (len(signs) + 1)  # each joint's offsets and its return to the start
+    done = 0
+
+    def move(j: int, offset: float) -> None:
+        nonlocal done
+        q = q0.copy()
+        q[j] += offset
+        done += 1
+        if on_motion is not None:
+            on_motion(ExploreRecord(done, total, arm.joint_names[j], offset, q))
+        arm.move_to(q)
+
     for j in reversed(range(len(q0))):
         samples = []
         for sign in signs:
             if stop is not None and stop.requested:
                 raise StopRequested(stop.reason)
-            q = q0.copy()
-            q[j] += sign * delta
-            arm.move_to(q)
+            move(j, sign * delta)
             samples.append(source.measure())
-        arm.move_to(q0)
+        move(j, 0.0)
         if cfg.order == "central":
             J[:, j] = (samples[0] - samples[1]) / (2 * delta)
         else:

@@ -21,16 +21,21 @@ class StepRecord:
     mode: str  # "position" or "velocity"
     waypoint_index: int
     q: np.ndarray  # joint positions after the step
-    dq: np.ndarray  # commanded joint change (after the safety limits)
-    dq_requested: np.ndarray  # what the solver asked for, before the safety limits
+    dq: np.ndarray  # the loop's joint step: the solver's, norm-clipped, inside the joint limits
+    dq_requested: np.ndarray  # what the solver asked for, before the step limits
     y: np.ndarray  # features measured after the step
     target: np.ndarray  # the sub-goal of this step (waypoint or convergence point)
     goal: np.ndarray  # the final goal y*
     image_error: float  # max pixel distance to the goal after the step (px)
     depth_error: float | None  # max depth distance to the goal (m), None without depth
     jacobian: np.ndarray  # the estimate after this step's update
-    condition: float  # condition number the solver saw
+    condition: float  # condition number the solver saw (nan in a hold: nothing was solved)
     updated: bool  # whether the Broyden update was applied
+    # what the supervisor passed to the arm: the joint change (velocity mode: qdot_sent * T)
+    # and, in velocity mode, the velocity after the speed clip (None in position mode; both
+    # None in a hold, which sent no command)
+    dq_sent: np.ndarray | None = None
+    qdot_sent: np.ndarray | None = None
 
     def to_json(self) -> dict[str, Any]:
         """A JSON-ready dict (arrays as lists)."""
@@ -39,11 +44,24 @@ class StepRecord:
         }
 
 
+@dataclass(frozen=True)
+class ExploreRecord:
+    """One exploratory motion of the initial Jacobian, handed out before the arm moves."""
+
+    motion: int  # 1-based, of ``motions``
+    motions: int  # the exploration's motions (returns to the start included)
+    joint: str  # the joint's name (e.g. "J4")
+    offset: float  # rad from the start position; 0: back to the start
+    q: np.ndarray  # the motion's target (active joints)
+
+
 class Observer(Protocol):
     """Watches the servo loop; never steers it.
 
-    An observer may also define ``on_plan(waypoints, goal)``, called once before the first step
-    with the planned waypoints (n, size) and the goal.
+    An observer may also define ``on_explore(record)`` (an :class:`ExploreRecord` before every
+    exploratory motion), ``on_plan(waypoints, goal)`` (the planned waypoints (n, size) and the
+    goal, before the first step and when a followed goal moves) and ``on_end(result)`` (the
+    :class:`ServoResult`, once the arm is stopped).
     """
 
     def on_step(self, record: StepRecord) -> None: ...

@@ -27,7 +27,7 @@ from uvs.control.jacobian import (
     explore_jacobian,
     weak_joints,
 )
-from uvs.control.records import Observer, Outcome, ServoResult, StepRecord
+from uvs.control.records import ExploreRecord, Observer, Outcome, ServoResult, StepRecord
 from uvs.control.solvers import solve
 from uvs.control.stop import StopRequested, StopSignal
 from uvs.control.trajectory import convergence_target, waypoints
@@ -141,26 +141,37 @@ class Servo:
             shape = (self.layout.size, len(self.arm.active_joints))
             jacobian = _matrix("jacobian", jacobian, shape)
         try:
-            try:
-                q0 = self.arm.joint_positions()
-            except Exception as exc:
-                return self._ended_exploring(exc, goal)
-            J0 = jacobian
-            if J0 is None and self.jacobian_model is None:
-                check_room(q0, self.arm, self.exploration)  # bad input: nothing moved yet
-                try:
-                    J0 = explore_jacobian(self.arm, _Waiting(self), self.exploration, self.stop)
-                except Exception as exc:
-                    return self._ended_exploring(exc, goal)
-                log.info("initial Jacobian %s", J0.tolist())
-            if J0 is not None:
-                try:
-                    self._used = self._solvable_joints(J0)
-                except DegenerateJacobianError as exc:
-                    return self._ended_exploring(exc, goal)
-            return self._servo(goal, J0)
+            result = self._explore_and_servo(goal, jacobian)
         finally:
             self._halt()
+        for observer in self.observers:
+            if hasattr(observer, "on_end"):
+                observer.on_end(result)
+        return result
+
+    def _explore_and_servo(
+        self, goal: np.ndarray | FeatureSource, jacobian: np.ndarray | None
+    ) -> ServoResult:
+        try:
+            q0 = self.arm.joint_positions()
+        except Exception as exc:
+            return self._ended_exploring(exc, goal)
+        J0 = jacobian
+        if J0 is None and self.jacobian_model is None:
+            check_room(q0, self.arm, self.exploration)  # bad input: nothing moved yet
+            try:
+                J0 = explore_jacobian(
+                    self.arm, _Waiting(self), self.exploration, self.stop, self._explore_notify
+                )
+            except Exception as exc:
+                return self._ended_exploring(exc, goal)
+            log.info("initial Jacobian %s", J0.tolist())
+        if J0 is not None:
+            try:
+                self._used = self._solvable_joints(J0)
+            except DegenerateJacobianError as exc:
+                return self._ended_exploring(exc, goal)
+        return self._servo(goal, J0)
 
     def _ended_exploring(self, exc: BaseException, goal: np.ndarray | FeatureSource) -> ServoResult:
         """The result of a run that ended before its first step."""
@@ -312,8 +323,8 @@ class Servo:
         requested = np.zeros(len(q))
         requested[used] = solution.dq
         dq = limit_step(q, clip_norm(requested, cfg.max_joint_step), self.arm.limits)
-        self._execute(q, dq)
-        self.source.expect(J @ dq)
+        dq_sent, qdot_sent = self._execute(q, dq)
+        self.source.expect(J @ dq_sent)
 
         def hold(held: str, note: str) -> None:  # a waiting / resumed record
             q_now = self.arm.joint_positions()
@@ -331,7 +342,7 @@ class Servo:
         record = self._record(
             step, phase, index, q_new, dq, requested, y_new, target, goal, J, solution.condition
         )
-        record = dataclasses.replace(record, updated=updated)
+        record = dataclasses.replace(record, updated=updated, dq_sent=dq_sent, qdot_sent=qdot_sent)
         self._notify(record)
         return record
 
@@ -431,14 +442,15 @@ class Servo:
             direction[s.v] = -1.0
         return direction
 
-    def _execute(self, q: np.ndarray, dq: np.ndarray) -> None:
+    def _execute(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """Send ``dq``: the joint change and (velocity mode) the velocity the supervisor sent."""
         cfg = self.config
         if cfg.mode == "position":
-            self.arm.move_to(q + dq, blocking=True)
-            return
+            return self.arm.move_to(q + dq, blocking=True) - q, None
         qdot = clip_velocity(dq / cfg.step_duration, cfg.max_joint_speed, self.arm.limits.velocity)
-        self.arm.command_velocity(qdot, cfg.step_duration)
+        qdot = self.arm.command_velocity(qdot, cfg.step_duration)
         self._wait(cfg.step_duration)
+        return qdot * cfg.step_duration, qdot
 
     def _wait(self, seconds: float, slice_s: float = 0.05) -> None:
         """Sleep ``seconds`` on the arm's clock in slices; a stop request ends the wait (the
@@ -448,6 +460,12 @@ class Servo:
             self.arm.clock.sleep(seconds / slices)
             if self.stop.requested:
                 raise StopRequested(self.stop.reason)
+
+    def _explore_notify(self, record: ExploreRecord) -> None:
+        log.debug("exploring %s %+.3f rad", record.joint, record.offset)
+        for observer in self.observers:
+            if hasattr(observer, "on_explore"):
+                observer.on_explore(record)
 
     def _notify(self, record: StepRecord) -> None:
         log.debug("step %d %s error %.2f px", record.step, record.phase, record.image_error)

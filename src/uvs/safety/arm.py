@@ -166,8 +166,9 @@ class SafeArm:
 
     # --- commands -------------------------------------------------------------------------
 
-    def move_to(self, q: np.ndarray, blocking: bool = True) -> None:
-        """Move to ``q``: inside the limits, within ``max_step`` of the measured position."""
+    def move_to(self, q: np.ndarray, blocking: bool = True) -> np.ndarray:
+        """Move to ``q``: inside the limits, within ``max_step`` of the measured position.
+        Returns the target passed to the driver."""
         self.checked += 1
         q = self._vector("position target", q)
         self._inside_limits("position target", q)
@@ -189,9 +190,11 @@ class SafeArm:
             with self._lock:
                 tol = self.config.reading_tolerance
                 self._target, self._reach = None, (q - tol, q + tol)
+        return q.copy()
 
-    def command_velocity(self, qdot: np.ndarray, duration: float) -> None:
-        """Run ``qdot`` for ``duration`` s; the supervisor stops the arm when it expires."""
+    def command_velocity(self, qdot: np.ndarray, duration: float) -> np.ndarray:
+        """Run ``qdot`` for ``duration`` s; the supervisor stops the arm when it expires.
+        Returns the velocity passed to the driver."""
         self.checked += 1
         qdot = self._vector("velocity", qdot)
         if not (np.isfinite(duration) and 0 < duration <= self.config.move_timeout):
@@ -218,6 +221,7 @@ class SafeArm:
                 self._timer = threading.Timer(expiry - now, self._expire, (self._generation,))
                 self._timer.daemon = True
                 self._timer.start()
+        return qdot.copy()
 
     def stop(self) -> None:
         """Stop the arm now (always passed on)."""
