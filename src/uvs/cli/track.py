@@ -81,8 +81,8 @@ def _numbers(name: str, text: str, count: int) -> np.ndarray:
         values = np.array([float(v) for v in text.split(",")])
     except ValueError:
         values = np.empty(0)
-    if values.size != count:
-        raise ParameterError(name, text, f"{count} comma-separated numbers")
+    if values.size != count or not np.all(np.isfinite(values)):
+        raise ParameterError(name, text, f"{count} comma-separated finite numbers")
     return values
 
 
@@ -92,6 +92,8 @@ def parse_region(args: argparse.Namespace) -> np.ndarray:
         return _numbers("corners", args.corners, 8).reshape(4, 2)
     if args.box:
         x, y, w, h = _numbers("box", args.box, 4)
+        if not (w > 0 and h > 0):
+            raise ParameterError("box", args.box, "x,y,width,height with width and height > 0")
         return np.array([[x, y], [x + w, y], [x + w, y + h], [x, y + h]])
     return _numbers("point", args.point, 2)
 
@@ -128,10 +130,11 @@ def run(args: argparse.Namespace) -> int:
     if args.tracker in OPENCV_TRACKERS and given:
         key = sorted(given)[0]
         raise ParameterError(key, given[key], f"no --{key} for {args.tracker} (an OpenCV tracker)")
+    region = parse_region(args)
     tracker = make_tracker(args.tracker, am=args.am, ssm=args.ssm, redetect=args.redetect, **given)
     writer, lost, redetected, count = None, 0, 0, 0
     try:
-        for frame, state in track_frames(open_source(args.source), tracker, parse_region(args)):
+        for frame, state in track_frames(open_source(args.source), tracker, region):
             writer = writer or VideoWriter(args.output, 30.0, name="output")
             writer.write(annotate(frame.rgb, state))
             lost += not state.ok
