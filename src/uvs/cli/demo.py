@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import sys
 
 from uvs.cli.options import (
     SEED,
@@ -23,7 +24,7 @@ from uvs.cli.options import (
     joints_flag,
     overrides,
 )
-from uvs.cli.progress import ProgressLine, report
+from uvs.cli.progress import Progress, report
 from uvs.errors import ParameterError
 
 log = logging.getLogger(__name__)
@@ -104,9 +105,11 @@ def run(args: argparse.Namespace) -> int:
 
 
 def execute(config, name: str) -> int:  # noqa: ANN001 (RunConfig)
-    """Build, run and record ``config``; print the outcome. 0 when the goal was reached."""
+    """Build, run and record ``config``; print the outcome. 0 when the goal was reached, 130
+    when a signal ended it (the run recorded as stopped)."""
     import numpy as np
 
+    from uvs.cli.interrupt import EXIT_STATUS, interrupted_line, stopping_on_signals
     from uvs.runs.build import build
     from uvs.runs.record import record, record_failure, run_folder
 
@@ -120,16 +123,21 @@ def execute(config, name: str) -> int:  # noqa: ANN001 (RunConfig)
             sign = "+-" if jacobian.order == "central" else "+"
             print(
                 f"exploring: each of {', '.join(built.arm.joint_names)} moved "
-                f"{sign}{jacobian.delta} rad (most distal first)"
+                f"{sign}{jacobian.delta} rad (most distal first)",
+                flush=True,
             )
         folder = run_folder(built, name)
-        progress = ProgressLine(config.servo.max_steps)
-        try:
-            summary = record(built, folder, [progress])
-        except Exception as exc:  # the run started: a failure is its outcome, not bad input
-            log.debug("the run failed", exc_info=True)
-            summary = record_failure(folder, config, f"{type(exc).__name__}: {exc}")
-        finally:
-            progress.close()
+        progress = Progress(config.servo.max_steps)
+        with stopping_on_signals(built.stop) as interrupt:
+            try:
+                summary = record(built, folder, [progress])
+            except Exception as exc:  # the run started: a failure is its outcome, not bad input
+                log.debug("the run failed", exc_info=True)
+                summary = record_failure(folder, config, f"{type(exc).__name__}: {exc}")
+            finally:
+                progress.close()
     report(summary, folder)
+    if interrupt.signal is not None:
+        print(interrupted_line(f"uvs {name}", interrupt, folder), file=sys.stderr)
+        return EXIT_STATUS
     return 0 if summary["success"] else 1

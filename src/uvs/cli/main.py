@@ -1,8 +1,10 @@
-"""The ``uvs`` command line: parses, validates, wires the pieces. Bad input exits with status 2.
+"""The ``uvs`` command line: parses, validates, wires the pieces. Bad input exits with status 2,
+a missing extra too (one line naming the install), an interrupt with 130 (one line).
 
 Each subcommand lives in its own module with ``register(subparsers)``, which adds its parser and
 sets ``func`` (returns the exit status). Only the chosen subcommand's module is imported, so
-``uvs --help`` loads none of numpy, OpenCV, MuJoCo, torch or rospy.
+``uvs --help`` loads none of numpy, OpenCV, MuJoCo, torch or rospy. ``-v``/``-q`` go before or
+after any subcommand and set the level of the ``uvs`` loggers only (not other libraries').
 """
 
 from __future__ import annotations
@@ -10,6 +12,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import signal
 import sys
 from typing import NoReturn
 
@@ -25,7 +28,17 @@ COMMANDS = {
     "ros": ("uvs.cli.ros", "ROS 1 nodes"),
     "ros2": ("uvs.cli.ros2", "ROS 2 nodes: a simulated ros2_control arm + RealSense, the UVS node"),
     "dynamics": ("uvs.cli.dynamics", "data-driven inverse dynamics of the WAM"),
+    "config": ("uvs.cli.config", "the effective run configuration (what --config reads)"),
 }
+# an optional module -> the extra that installs it
+EXTRAS = {
+    "mujoco": "sim",
+    "torch": "dynamics",
+    "ray": "scale",
+    "rclpy": "ros2",
+    "pyrealsense2": "realsense",
+}
+LEVELS = {"debug": logging.DEBUG, "quiet": logging.ERROR}  # default: warnings
 
 
 def chosen_command(argv: list[str]) -> str | None:
@@ -44,7 +57,6 @@ class Parser(argparse.ArgumentParser):
 def build_parser(argv: list[str]) -> argparse.ArgumentParser:
     """The parser for ``argv``: the chosen subcommand registered in full, the others listed."""
     parser = Parser(prog="uvs", description="Uncalibrated visual servoing.")
-    parser.add_argument("-v", "--verbose", action="store_true", help="debug logging")
     parser.add_argument("--version", action="version", version=f"uvs {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     chosen = chosen_command(argv)
@@ -53,7 +65,37 @@ def build_parser(argv: list[str]) -> argparse.ArgumentParser:
             importlib.import_module(module).register(sub)
         else:
             sub.add_parser(name, help=help_text)
+    add_logging_flags(parser)
     return parser
+
+
+def add_logging_flags(parser: argparse.ArgumentParser, top: bool = True) -> None:
+    """``-v``/``-q`` on ``parser`` and every subcommand under it (a subcommand's keeps the
+    value given before it)."""
+    group = parser.add_mutually_exclusive_group()
+    default = None if top else argparse.SUPPRESS
+    for flags, level, text in (
+        (("-v", "--verbose"), "debug", "debug messages of uvs"),
+        (("-q", "--quiet"), "quiet", "errors only (no warnings) from uvs"),
+    ):
+        group.add_argument(
+            *flags, dest="log_level", action="store_const", const=level, default=default, help=text
+        )
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for child in action.choices.values():
+                add_logging_flags(child, top=False)
+
+
+def use_log_level(name: str | None) -> None:
+    """Log the ``uvs`` loggers' records at ``name``'s level (default: warnings) to stderr."""
+    logger = logging.getLogger("uvs")
+    logger.setLevel(LEVELS.get(name, logging.WARNING))
+    if not any(getattr(h, "uvs_cli", False) for h in logger.handlers):
+        handler = logging.StreamHandler()
+        handler.setFormatter(logging.Formatter("%(levelname)s %(name)s: %(message)s"))
+        handler.uvs_cli = True
+        logger.addHandler(handler)
 
 
 def exit_status(exc: Exception) -> int | None:
@@ -72,17 +114,38 @@ def exit_status(exc: Exception) -> int | None:
         if isinstance(exc, classes):
             print(f"uvs: {prefix}{exc}", file=sys.stderr)
             return status
-    return None
+    return missing_extra(exc)
+
+
+def missing_extra(exc: Exception) -> int | None:
+    """2 after one line naming the install, when ``exc`` is an optional module not installed."""
+    module = (getattr(exc, "name", None) or "").partition(".")[0]
+    if not isinstance(exc, ModuleNotFoundError) or module not in EXTRAS:
+        return None
+    install = f"pip install 'uvs-servo[{EXTRAS[module]}]'"
+    print(f"uvs: this needs {module}, which is not installed: {install}", file=sys.stderr)
+    return 2
 
 
 def main(argv: list[str] | None = None) -> int:
+    from uvs.cli.interrupt import EXIT_STATUS, handling_signals
+
     argv = sys.argv[1:] if argv is None else argv
     try:
-        args = build_parser(argv).parse_args(argv)
-    except SystemExit as exc:  # --help (0) or a parse error, printed on one line (2)
-        return exc.code if isinstance(exc.code, int) else 2
-    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.WARNING)
+        with handling_signals(signal.default_int_handler):  # SIGTERM as Ctrl-C
+            return _run(argv)
+    except KeyboardInterrupt as exc:  # outside a run, or a second interrupt within one
+        print(f"uvs: {exc or 'interrupted'}", file=sys.stderr)
+        return EXIT_STATUS
+
+
+def _run(argv: list[str]) -> int:
     try:
+        try:
+            args = build_parser(argv).parse_args(argv)
+        except SystemExit as exc:  # --help (0) or a parse error, printed on one line (2)
+            return exc.code if isinstance(exc.code, int) else 2
+        use_log_level(args.log_level)
         return args.func(args)
     except Exception as exc:
         status = exit_status(exc)

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import argparse
 import re
-import signal
 
+from uvs.cli.interrupt import interrupt_on_signals as interrupt_on_signals  # the nodes' signals
 from uvs.errors import ParameterError
 
 ADDRESS_HELP = (
@@ -31,13 +31,6 @@ def node_name(text: str) -> str:
             f"{text!r} is invalid: expected a letter, then letters, digits or underscores"
         )
     return text
-
-
-def interrupt_on_signals() -> None:
-    """SIGINT and SIGTERM end a node as Ctrl-C does, even when started in the background (where
-    SIGINT is ignored): its ``finally`` blocks stop the arm and the threads."""
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, signal.default_int_handler)
 
 
 def check_display() -> None:
