@@ -20,8 +20,16 @@ from uvs.runs.config import MAX_SEED, RunConfig, merge, parse_overrides
 FIELD = "_uvs_field:"  # dest prefix of the flags bound to a configuration field
 
 
-class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
-    """Every subcommand's help: defaults shown, the epilog's examples kept as written."""
+class HelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """Every subcommand's help: the epilog's examples kept as written, and a flag's default
+    shown when it has one and its help does not already say it (not for a switch such as
+    ``--no-servo``, whose default is just its absence)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if "default" in text or action.default in (None, argparse.SUPPRESS) or action.nargs == 0:
+            return text
+        return f"{text} (default: %(default)s)"
 
 
 @dataclass(frozen=True)

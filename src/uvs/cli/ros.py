@@ -4,11 +4,14 @@ the UVS node is :mod:`uvs.cli.ros_servo`)."""
 from __future__ import annotations
 
 import argparse
+import signal
+import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
+from uvs.cli.interrupt import EXIT_STATUS
 from uvs.cli.options import SEED, HelpFormatter, Number, OutputPath, add_set
 from uvs.cli.ros_options import (
     ADDRESS_HELP,
@@ -23,6 +26,7 @@ from uvs.tracking import DEFAULT_TRACKER
 
 PHYSICS = ("mujoco", "kinematic")
 DURATION = Number(float, 0, 7 * 24 * 3600.0, low_open=True)  # s, at most a week
+RECORD_TIMEOUT = 60.0  # s an interrupted UVS node has to end and record its run
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -197,10 +201,30 @@ def run_up(args: argparse.Namespace) -> int:
         try:
             return _up(system, args, deadline)
         except KeyboardInterrupt:
-            print("uvs ros up: interrupted; stopping", flush=True)
-            return 130
+            print("uvs ros up: interrupted; the UVS node ends its run, then the rest stops")
+            ended = _end_servo(system)
+            note = ": the UVS node stopped the arm and recorded its run (its folder above)"
+            print(f"uvs ros up: interrupted{note if ended else ''}", file=sys.stderr)
+            return EXIT_STATUS
         finally:
             print(f"uvs ros up: stopped; logs in {home}", flush=True)
+
+
+def _end_servo(system) -> bool:  # noqa: ANN001 (RosSystem)
+    """Interrupt the UVS node first and let it record its run (it ends as stopped, exit 130);
+    a second interrupt here interrupts it again: it exits at once, the arm stopped. True when
+    it recorded its run."""
+    for name, process in system.processes:
+        if name == "servo" and process.poll() is None:
+            process.send_signal(signal.SIGINT)
+            try:
+                return process.wait(timeout=RECORD_TIMEOUT) == EXIT_STATUS
+            except KeyboardInterrupt:
+                process.send_signal(signal.SIGINT)
+                raise
+            except subprocess.TimeoutExpired:  # RosSystem's close kills it
+                return False
+    return False
 
 
 def _up(system, args: argparse.Namespace, deadline: float | None) -> int:  # noqa: ANN001

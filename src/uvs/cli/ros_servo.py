@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import sys
 
 from uvs.cli.options import HelpFormatter, OutputPath
 from uvs.cli.ros_options import ADDRESS_HELP, address, check_display, interrupt_on_signals
@@ -78,11 +79,13 @@ def run_servo(args: argparse.Namespace) -> int:
 def serve(config, overlay=None, name: str = "uvs ros servo") -> int:  # noqa: ANN001
     """Run the UVS node of ``config`` (validated; world ``ros`` or ``ros2``), recorded to its run
     folder as the demo's (under ``recording.out``), its overlay on ``/uvs/overlay/image_raw``;
-    0 when it reached the goal. ``overlay(run)`` makes the overlay's publisher (default: ROS 1's,
-    :func:`uvs.ros.overlay_topic.ros1_overlay`; a ROS 2 node passes its own); ``name`` opens
-    every line printed and names the run folder's kind."""
+    0 when it reached the goal, 130 when a signal ended it (recorded as stopped; a signal while
+    connecting ends the command at once). ``overlay(run)`` makes the overlay's publisher
+    (default: ROS 1's, :func:`uvs.ros.overlay_topic.ros1_overlay`; a ROS 2 node passes its own);
+    ``name`` opens every line printed and names the run folder's kind."""
+    from uvs.cli.interrupt import EXIT_STATUS, interrupted_line, stopping_on_signals
     from uvs.cli.options import check_output
-    from uvs.cli.progress import ProgressLine, report
+    from uvs.cli.progress import Progress, report
     from uvs.ros.uvs_node import STOPS
     from uvs.runs.build import build
     from uvs.runs.record import record, record_failure, run_folder
@@ -100,27 +103,28 @@ def serve(config, overlay=None, name: str = "uvs ros servo") -> int:  # noqa: AN
         f"{config.tracker.name}",
         flush=True,
     )
-    progress = ProgressLine(config.servo.max_steps)
+    progress = Progress(config.servo.max_steps)
     try:
         with build(config) as run:
             folder = run_folder(run, name.removeprefix("uvs ").replace(" ", "-"))
             frames = (overlay or _ros1_overlay)(run)
             run.tracked.subscribe(frames)
             run.closers.append(frames.close)
-            try:
-                summary = record(run, folder, [progress, frames])
-            except Exception as exc:  # the run started: a failure is its outcome
-                log.debug("the run failed", exc_info=True)
-                summary = record_failure(folder, config, f"{type(exc).__name__}: {exc}")
+            with stopping_on_signals(run.stop) as interrupt:
+                try:
+                    summary = record(run, folder, [progress, frames])
+                except Exception as exc:  # the run started: a failure is its outcome
+                    log.debug("the run failed", exc_info=True)
+                    summary = record_failure(folder, config, f"{type(exc).__name__}: {exc}")
+                finally:
+                    progress.close()
     except STOPS as exc:
         print(f"{name}: stopped: {exc}", flush=True)
         return 1
-    except KeyboardInterrupt:
-        print(f"{name}: interrupted", flush=True)
-        return 1
-    finally:
-        progress.close()
     report(summary, folder, f"{name}: ")
+    if interrupt.signal is not None:
+        print(interrupted_line(name, interrupt, folder), file=sys.stderr)
+        return EXIT_STATUS
     return 0 if summary["success"] else 1
 
 
