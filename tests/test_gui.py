@@ -34,7 +34,7 @@ from uvs.interface.overlay import (
     view_from,
     waypoint_colors,
 )
-from uvs.interface.run_video import VideoRecorder
+from uvs.interface.run_video import END_HOLD, VideoRecorder
 from uvs.protocols import Frame, TrackState
 from uvs.sim.mujoco._gl import render_problem
 from uvs.sim.mujoco.world import MujocoWorld
@@ -656,7 +656,8 @@ def test_pick_then_run_to_the_target_under_the_gui(x_env, tmp_path):
     np.testing.assert_allclose(selection.region[0], tool, atol=2)
     assert result.reason == "reached", result
     assert gui.record is not None and gui.record.step == result.steps
-    assert video.waypoints is not None and video.frames_written == seen.shown > 0
+    held = round(video.fps * END_HOLD)  # the last frame again, with how the run ended
+    assert video.waypoints is not None and video.frames_written == seen.shown + held > held
     assert not gui.stop.requested
 
 

@@ -25,7 +25,7 @@ def test_each_tracked_frame_of_camera_0_is_published_with_the_overlay():
     frames(0, Frame(rgb, None, 2.5, k), state)
     frames(1, Frame(rgb, None, 2.6, k), state)  # another camera: not published
     assert len(sent) == 1 and sent[0][1] == 2.5
-    view = OverlayView(corners, corners.mean(axis=0), np.array([40.0, 30.0]), phase="exploring")
+    view = OverlayView(corners, corners.mean(axis=0), np.array([40.0, 30.0]), caption="starting")
     np.testing.assert_array_equal(sent[0][0], draw_overlay(rgb, view))
     assert not np.array_equal(sent[0][0], rgb)  # something is drawn
     frames.close()

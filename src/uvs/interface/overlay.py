@@ -1,4 +1,5 @@
-"""Overlays on the live image: tracked region, target, depth-coloured waypoints, errors, warnings.
+"""Overlays on the live image: tracked region, target, depth-coloured waypoints, errors, warnings,
+and a caption band saying what the run is doing (from the servo's records: :func:`caption`).
 
 Pure drawing with OpenCV on an RGB ``uint8`` copy of the frame; nothing here opens a window.
 Waypoints follow the seed's Figure 3.1: lighter is nearer (shallower), with a legend in metres.
@@ -12,7 +13,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from uvs.control.records import StepRecord
+from uvs.control.records import ExploreRecord, ServoResult, StepRecord
 from uvs.features.layout import FeatureLayout
 from uvs.interface.colormap import depth_colors
 from uvs.protocols import TrackState
@@ -26,6 +27,8 @@ BANNER_COLOR = (200, 0, 0)
 TEXT_COLOR = (255, 255, 255)
 PANEL_COLOR = (0, 0, 0)
 WAYPOINT_RADIUS = 4
+CAPTION_HEIGHT = 24  # px: the caption band across the bottom
+BANNER_HEIGHT = 28
 _FONT = cv2.FONT_HERSHEY_SIMPLEX
 _LEGEND_SIZE = (12, 100)  # width, height of the colour bar (px)
 
@@ -45,6 +48,7 @@ class OverlayView:
     image_error: float | None = None  # px
     depth_error: float | None = None  # m (shown in mm)
     warnings: tuple[str, ...] = ()
+    caption: str | None = None  # what the run is doing (a band across the bottom)
 
 
 def waypoint_colors(view: OverlayView) -> np.ndarray:
@@ -83,8 +87,11 @@ def draw_overlay(rgb: np.ndarray, view: OverlayView) -> np.ndarray:
     _draw_status(out, view)
     if view.waypoints_uv is not None and len(view.waypoints_uv):
         _draw_legend(out, view)
+    bottom = out.shape[0]
+    if view.caption:
+        bottom = _draw_band(out, view.caption, bottom, CAPTION_HEIGHT, PANEL_COLOR)
     if view.warnings:
-        draw_banner(out, "  |  ".join(view.warnings))
+        _draw_band(out, "  |  ".join(view.warnings), bottom, BANNER_HEIGHT, BANNER_COLOR)
     return out
 
 
@@ -183,10 +190,60 @@ def _paste(img: np.ndarray, patch: np.ndarray, x0: int, y0: int) -> None:
 
 def draw_banner(img: np.ndarray, text: str) -> None:
     """A red warning banner across the bottom of ``img`` (in place)."""
-    h, w = img.shape[:2]
-    top = max(0, h - 28)
-    cv2.rectangle(img, (0, top), (w - 1, h - 1), BANNER_COLOR, -1)
-    cv2.putText(img, text, (8, h - 9), _FONT, 0.5, TEXT_COLOR, 1, cv2.LINE_AA)
+    _draw_band(img, text, img.shape[0], BANNER_HEIGHT, BANNER_COLOR)
+
+
+def _draw_band(
+    img: np.ndarray, text: str, bottom: int, height: int, color: tuple[int, int, int]
+) -> int:
+    """A band of ``color`` across ``img`` ending at row ``bottom``, with ``text`` (shortened
+    to fit the width); returns the band's top row."""
+    w = img.shape[1]
+    top = max(0, bottom - height)
+    cv2.rectangle(img, (0, top), (w - 1, bottom - 1), color, -1)
+    cv2.putText(
+        img, fit_text(text, w - 16), (8, bottom - 9), _FONT, 0.5, TEXT_COLOR, 1, cv2.LINE_AA
+    )
+    return top
+
+
+def fit_text(text: str, width: int, scale: float = 0.5) -> str:
+    """``text``, cut with "..." so that it is at most ``width`` px wide in the overlay's font."""
+    if cv2.getTextSize(text, _FONT, scale, 1)[0][0] <= width:
+        return text
+    while text and cv2.getTextSize(text + "...", _FONT, scale, 1)[0][0] > width:
+        text = text[:-1]
+    return text + "..."
+
+
+def caption(
+    record: StepRecord | None,
+    waypoints: int | None,
+    result: ServoResult | None = None,
+    explore: ExploreRecord | None = None,
+) -> str:
+    """What the run is doing, from the latest records the servo handed out: how it ended
+    (``result``), else the latest step (``record``) on a path of ``waypoints`` (start included;
+    None: not planned yet, so no step either), else the latest exploratory motion (``explore``)."""
+    if result is not None:
+        error = result.final_image_error
+        at = f"at step {result.steps}" + (f", {error:.2f} px" if np.isfinite(error) else "")
+        return f"reached {at}" if result.success else f"ended {at}: {result.reason}"
+    if record is not None:
+        return {
+            "waypoint": f"waypoint {record.waypoint_index}/{waypoints - 1}",
+            "convergence": "converging on the goal",
+            "waiting": "waiting for the target (the arm holds)",
+            "resumed": "the target is back: servoing on",
+        }.get(record.phase, record.phase)
+    if waypoints is not None:
+        return f"servoing: {waypoints - 1} waypoints planned"
+    if explore is None:
+        return "starting"
+    count = f"({explore.motion}/{explore.motions})"
+    if explore.offset == 0:
+        return f"exploring {explore.joint}: back to the start {count}"
+    return f"exploring {explore.joint} {explore.offset:+.2f} rad {count}"
 
 
 def tracker_warnings(state: TrackState | None) -> tuple[str, ...]:
@@ -209,17 +266,27 @@ def view_from(
     state: TrackState | None,
     waypoints: np.ndarray,
     condition_limit: float = CONDITION_LIMIT,
+    result: ServoResult | None = None,
 ) -> OverlayView:
-    """The view of camera ``camera`` after ``record`` (None before the first step).
+    """The view of camera ``camera`` after ``record`` (None before the first step), with its
+    :func:`caption`; with the run's ``result``, the end: its final step and errors.
 
-    ``waypoints`` is the servo's (N, layout.size) path, start first and goal last.
+    ``waypoints`` is the servo's (N, layout.size) path, start first and goal last. A step whose
+    solve was ill-conditioned is warned of (a hold solves nothing: its condition is nan).
     """
     waypoints = np.atleast_2d(np.asarray(waypoints, dtype=float))
     goal = waypoints[-1] if record is None else record.goal
     depths = layout.depths(waypoints, camera)
     warnings = tracker_warnings(state)
-    if record is not None and not record.condition <= condition_limit:
+    if record is not None and record.condition > condition_limit:
         warnings += (f"ILL-CONDITIONED JACOBIAN (cond {record.condition:.3g})",)
+    step = phase = image_error = depth_error = None
+    if result is not None:  # the end: the final step and errors
+        step, phase = result.steps, result.outcome.value
+        image_error, depth_error = result.final_image_error, result.final_depth_error
+    elif record is not None:
+        step, phase = record.step, record.phase
+        image_error, depth_error = record.image_error, record.depth_error
     return OverlayView(
         corners=None if state is None else state.corners,
         center=None if state is None else state.center,
@@ -227,9 +294,10 @@ def view_from(
         waypoints_uv=layout.uv(waypoints, camera)[:, 0],
         waypoint_depths=None if depths is None else depths[:, 0],
         active=None if record is None or record.phase != "waypoint" else record.waypoint_index,
-        step=None if record is None else record.step,
-        phase=None if record is None else record.phase,
-        image_error=None if record is None else record.image_error,
-        depth_error=None if record is None else record.depth_error,
+        step=step,
+        phase=phase,
+        image_error=image_error,
+        depth_error=depth_error,
         warnings=warnings,
+        caption=caption(record, len(waypoints), result),
     )

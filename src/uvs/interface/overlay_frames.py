@@ -14,9 +14,8 @@ from collections.abc import Callable
 import numpy as np
 
 from uvs.features.layout import FeatureLayout
-from uvs.interface.overlay import draw_overlay
 from uvs.interface.run_video import VideoRecorder
-from uvs.protocols import Frame, TrackState
+from uvs.protocols import Frame
 
 OVERLAY_TOPIC = "/uvs/overlay/image_raw"
 FRAME_ID = "camera_color_optical_frame"  # realsense2_camera's colour frame
@@ -38,10 +37,9 @@ class OverlayFrames(VideoRecorder):
         super().__init__(path=".", layout=layout, goal=goal)
         self.publish, self.on_close, self.published = publish, on_close, 0
 
-    def __call__(self, camera: int, frame: Frame, state: TrackState) -> None:
-        if camera != self.camera:
-            return
-        self.publish(draw_overlay(frame.rgb, self._view(state)), frame.stamp)
+    def _emit(self, frame: Frame, image: np.ndarray, repeat: int) -> None:
+        """Publish ``image`` once, stamped as its camera frame (a stream needs no hold)."""
+        self.publish(image, frame.stamp)
         self.published += 1
 
     def close(self, gif: None = None) -> None:

@@ -1,4 +1,5 @@
-"""The annotated video of a run: every tracked frame of one camera with the overlay drawn."""
+"""The annotated video of a run: every tracked frame of one camera with the overlay drawn, each
+captioned with what the run is doing, and at the end its last frame held with how it ended."""
 
 from __future__ import annotations
 
@@ -9,19 +10,23 @@ import cv2
 import numpy as np
 from PIL import Image
 
-from uvs.control.records import StepRecord
+from uvs.control.records import ExploreRecord, ServoResult, StepRecord
 from uvs.features.layout import FeatureLayout
 from uvs.interface.media import VideoWriter
-from uvs.interface.overlay import OverlayView, draw_overlay, view_from
+from uvs.interface.overlay import OverlayView, caption, draw_overlay, view_from
 from uvs.protocols import Frame, TrackState
+
+END_HOLD = 1.0  # s: the video holds its last frame this long, captioned with how the run ended
 
 
 class VideoRecorder:
     """Writes ``camera``'s tracked frames, with the overlay, to an H.264 MP4 at ``path``.
 
     A frame listener (``TrackedFeatures.subscribe``): call it with ``(camera, frame, state)``
-    after every tracked frame; other cameras are ignored. It is also a servo observer
-    (:meth:`on_plan`, :meth:`on_step`) for the waypoints and the latest step it draws. Every
+    after every tracked frame; other cameras are ignored. It is also a servo observer: the
+    latest exploratory motion (:meth:`on_explore`), the waypoints (:meth:`on_plan`), the latest
+    step (:meth:`on_step`) and the result (:meth:`on_end`, which draws the last frame again with
+    the final step and error, for :data:`END_HOLD` s) make each frame's caption. Every
     ``gif_every``-th frame, halved, is kept for a GIF. With a ``gui`` (TaskGUI) each frame is also
     shown live, and its keys work. With ``goal`` the target is drawn while exploring too. The
     file is created at the first frame, so ``path`` may be set until then. A tracking thread may
@@ -41,13 +46,19 @@ class VideoRecorder:
         self.path, self.layout, self.camera = Path(path), layout, camera
         self.goal = None if goal is None else layout.uv(np.asarray(goal, float), camera)[0]
         self.fps, self.gif_every, self.gui = fps, gif_every, gui
+        self.explore: ExploreRecord | None = None
         self.record: StepRecord | None = None
         self.waypoints: np.ndarray | None = None
+        self.result: ServoResult | None = None
+        self._last: tuple[Frame, TrackState] | None = None  # the latest frame, for the end
         self.gif_frames: list[np.ndarray] = []
         self._writer: VideoWriter | None = None
         self._lock = threading.Lock()  # one frame or the close at a time
         self._closed = False
         self.frames_written = 0
+
+    def on_explore(self, record: ExploreRecord) -> None:
+        self.explore = record
 
     def on_plan(self, waypoints: np.ndarray, goal: np.ndarray) -> None:
         self.waypoints = waypoints
@@ -55,27 +66,43 @@ class VideoRecorder:
     def on_step(self, record: StepRecord) -> None:
         self.record = record
 
+    def on_end(self, result: ServoResult) -> None:
+        self.result = result
+        if self._last is not None:
+            self._show(*self._last, max(1, round(self.fps * END_HOLD)))
+
     def _view(self, state: TrackState) -> OverlayView:
         if self.waypoints is None:  # exploring: the tracked region (and the target)
-            return OverlayView(state.corners, state.center, self.goal, phase="exploring")
-        return view_from(self.record, self.layout, self.camera, state, self.waypoints)
+            text = caption(None, None, self.result, self.explore)
+            return OverlayView(state.corners, state.center, self.goal, caption=text)
+        return view_from(
+            self.record, self.layout, self.camera, state, self.waypoints, result=self.result
+        )
 
     def __call__(self, camera: int, frame: Frame, state: TrackState) -> None:
         if camera != self.camera:
             return
+        self._last = (frame, state)
+        self._show(frame, state, 1)
+
+    def _show(self, frame: Frame, state: TrackState, repeat: int) -> None:
         view = self._view(state)
-        image = draw_overlay(frame.rgb, view)
+        self._emit(frame, draw_overlay(frame.rgb, view), repeat)
+        if self.gui is not None:
+            self.gui.on_frame(frame, view)
+
+    def _emit(self, frame: Frame, image: np.ndarray, repeat: int) -> None:
+        """Write ``image`` ``repeat`` times (dropped after :meth:`close`)."""
         with self._lock:
             if self._closed:
                 return
             if self._writer is None:
                 self._writer = VideoWriter(self.path, self.fps)
-            self._writer.write(image)
-            if self.frames_written % self.gif_every == 0:
-                self.gif_frames.append(cv2.resize(image, None, fx=0.5, fy=0.5))
-            self.frames_written += 1
-        if self.gui is not None:
-            self.gui.on_frame(frame, view)
+            for _ in range(repeat):
+                self._writer.write(image)
+                if self.frames_written % self.gif_every == 0:
+                    self.gif_frames.append(cv2.resize(image, None, fx=0.5, fy=0.5))
+                self.frames_written += 1
 
     def close(self, gif: Path | None = None) -> None:
         """Finish the MP4 (and write the GIF, if asked and any frame was kept)."""
