@@ -3,17 +3,30 @@ topics, its world's camera on realsense2_camera's, paced to wall time.
 
 :class:`SimControl` serves what a controller manager with a joint_state_broadcaster, a
 ``JointGroupVelocityController`` and a ``joint_trajectory_controller`` (or a forward position
-controller) serves: ``/joint_states`` (names in sorted order, as the broadcaster's order is the
-hardware's and not the controller's), ``/<velocity>/commands`` (followed until the next command:
-forward controllers never time out) and ``/<trajectory>/joint_trajectory`` (the last point is
-the goal, reached with the simulated arm's own move profile; an empty trajectory holds). Commands
-with the wrong length, NaN, unknown or missing joint names, or goals outside the limits are
-refused (counted and logged). Camera frames are rendered every ``1 / camera_rate`` s of simulated
-time in the loop itself, so the simulation waits for a due frame (slower than real time on a
-loaded machine, never a skipped frame); with ``real_time`` a frame that falls due while the loop is
-more than a frame period behind the wall clock is dropped instead (counted in
-:attr:`SimControl.dropped`). The real-time factor (simulated seconds per wall second over 5 s)
-goes out on :data:`FACTOR_TOPIC` (std_msgs/Float64) every second and to the log every 5 s.
+controller) serves, with the real drivers' rules:
+
+- ``joint_states``: names (with the ``tf_prefix``) in sorted order (the broadcaster's order is
+  the hardware's, not the controller's);
+- exactly one of the velocity and the position-side controller is *active* (ur_robot_driver
+  starts the trajectory controller; position and velocity command interfaces exclude each
+  other): commands to the inactive one are ignored (counted in :attr:`SimControl.ignored`,
+  logged once), as a loaded but inactive ros2_control controller does;
+- ``<velocity>/commands``: followed until the next command (forward controllers never time
+  out: an arm whose client died goes on);
+- ``<trajectory>/joint_trajectory``: the points followed in time from the arm's state on
+  arrival (:mod:`uvs.ros2.sim_trajectory`), a new trajectory replacing the running one, an empty
+  one holding where the arm is (the header stamp is not used: a trajectory starts on arrival).
+
+Commands with the wrong length, NaN, unknown or missing joint names, or positions outside the
+limits are refused (counted and logged). Camera frames are rendered every ``1 / camera_rate`` s
+of simulated time in the loop itself, so the simulation waits for a due frame (slower than real
+time on a loaded machine, never a skipped frame); with ``real_time`` a frame that falls due while
+the loop is more than a frame period behind the wall clock is dropped instead (counted in
+:attr:`SimControl.dropped`). Images go out reliable or best-effort (``image_reliability``:
+realsense2_camera's ``SENSOR_DATA`` profile), camera_info reliable; ``std_msgs/Bool`` False on
+:data:`CAMERA_SWITCH_TOPIC` stops the frames (a camera unplugged), True restarts them. The
+real-time factor (simulated seconds per wall second over 5 s) goes out on :data:`FACTOR_TOPIC`
+(std_msgs/Float64) every second and to the log every 5 s.
 
 With ``sim_time`` the simulation is the graph's time, as Gazebo's: ``/clock``
 (rosgraph_msgs/Clock, simulated time from 0) every control tick, joint states stamped with the
@@ -30,18 +43,22 @@ from collections.abc import Callable
 
 import numpy as np
 
-from uvs.errors import ParameterError, finite_vector
+from uvs.errors import ParameterError, choice, finite_vector
 from uvs.features.task import Task
 from uvs.protocols import Camera, Frame
 from uvs.ros2 import inputs
 from uvs.ros2.camera import NAMESPACE, CameraPublisher
 from uvs.ros2.controllers import Controllers
+from uvs.ros2.sim_trajectory import JointPath, Waypoint, waypoints
 from uvs.sim.pacing import BEHIND, REAL_TIME_BACKLOG, Pacer
 
 log = logging.getLogger(__name__)
 
 TASK_TOPIC = "/uvs_sim/task"
 FACTOR_TOPIC = "/uvs/sim/real_time_factor"
+CAMERA_SWITCH_TOPIC = "/uvs_sim/camera_enabled"
+ACTIVE = ("trajectory", "velocity")  # the position-side controller, or the velocity one
+RELIABILITY = ("reliable", "best_effort")
 
 
 def latched(depth: int = 1):  # noqa: ANN201 (rclpy QoSProfile)
@@ -55,12 +72,40 @@ def latched(depth: int = 1):  # noqa: ANN201 (rclpy QoSProfile)
     )
 
 
+class _ImageQos:
+    """``node`` whose image publishers take ``qos`` (a camera driver's image QoS); everything
+    else is the node's."""
+
+    def __init__(self, node, qos):  # noqa: ANN001 (rclpy Node, QoSProfile)
+        self._node, self._qos = node, qos
+
+    def create_publisher(self, kind, topic: str, qos):  # noqa: ANN001, ANN201
+        from sensor_msgs.msg import Image
+
+        return self._node.create_publisher(kind, topic, self._qos if kind is Image else qos)
+
+    def __getattr__(self, name: str):  # noqa: ANN204
+        return getattr(self._node, name)
+
+
+def image_publisher(node, namespace: str, reliability: str) -> CameraPublisher:  # noqa: ANN001
+    """A :class:`CameraPublisher` whose images are ``reliability`` ("best_effort": the
+    ``SENSOR_DATA`` profile realsense2_camera offers, depth 5, volatile)."""
+    from rclpy.qos import qos_profile_sensor_data
+
+    if choice("image_reliability", reliability, RELIABILITY) == "reliable":
+        return CameraPublisher(node, namespace)
+    return CameraPublisher(_ImageQos(node, qos_profile_sensor_data), namespace)
+
+
 class SimControl:
-    """``arm`` (every joint active, on a :class:`~uvs.clock.SimClock`) behind ``controllers``'
-    topics on ``node``; :meth:`start` runs the loop in a thread, ``state_rate`` Hz of
-    ``/joint_states``. ``camera()`` opens the camera, ``close_camera()`` closes it, both on the
-    loop's thread (a renderer's GL context is that thread's). While :attr:`publishing` is clear
-    no joint states go out (a driver that stalled)."""
+    """``arm`` (every joint active, on a :class:`~uvs.clock.SimClock`; ``follow``,
+    ``command_velocity``, ``stop``) behind ``controllers``' topics on ``node``, the ``active``
+    one of them (:data:`ACTIVE`) taking commands; :meth:`start` runs the loop in a thread,
+    ``state_rate`` Hz of joint states. ``camera()`` opens the camera, ``close_camera()``
+    closes it, both on the loop's thread (a renderer's GL context is that thread's). While
+    :attr:`publishing` is clear no joint states go out (a driver that stalled); while
+    :attr:`camera_on` is clear no frames do."""
 
     def __init__(
         self,
@@ -73,23 +118,28 @@ class SimControl:
         close_camera: Callable[[], None] = lambda: None,
         camera_rate: float = 30.0,
         camera_namespace: str = NAMESPACE,
+        image_reliability: str = "reliable",
+        active: str = "trajectory",
         sim_time: bool = False,
         real_time: bool = False,
     ):
         from rclpy.parameter import Parameter
         from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import JointState
-        from std_msgs.msg import Float64, Float64MultiArray
+        from std_msgs.msg import Bool, Float64, Float64MultiArray
         from trajectory_msgs.msg import JointTrajectory
 
         if len(controllers.joints) != arm.dof:
             raise ParameterError("joints", list(controllers.joints), f"{arm.dof} names")
         self.node, self.arm, self.controllers, self.clock = node, arm, controllers, arm.clock
+        self.active = choice("active", active, ACTIVE)
         self.lock = threading.Lock()
-        self.publishing = threading.Event()
+        self.publishing, self.camera_on = threading.Event(), threading.Event()
         self.publishing.set()
+        self.camera_on.set()
         self.refused = inputs.Refusals("controller commands")
         self.commands = 0  # accepted
+        self.ignored = 0  # sent to the inactive controller
         self.frames = 0
         self.dropped = 0  # due while the loop was behind the wall clock (real time only)
         self.real_time = real_time
@@ -104,11 +154,12 @@ class SimControl:
             name="ros2_control sim",
             forget=REAL_TIME_BACKLOG if real_time else BEHIND,  # real time: catch up by dropping
         )
-        self._order = sorted(range(arm.dof), key=lambda i: controllers.joints[i])
-        self._names = [controllers.joints[i] for i in self._order]
+        names = controllers.joint_names  # with the tf_prefix
+        self._order = sorted(range(arm.dof), key=lambda i: names[i])
+        self._names = [names[i] for i in self._order]
         self._every = max(1, round(1.0 / (state_rate * self.clock.period)))
         self._JointState = JointState
-        self._states = node.create_publisher(JointState, "/joint_states", 10)
+        self._states = node.create_publisher(JointState, controllers.joint_states, 10)
         node.create_subscription(
             Float64MultiArray, controllers.velocity_topic, self._on_velocity, 10
         )
@@ -124,55 +175,69 @@ class SimControl:
         self.camera: Camera | None = None
         self._camera_period = 1.0 / camera_rate
         self._next_frame = self.clock.now()
-        self._publisher = None if camera is None else CameraPublisher(node, camera_namespace)
+        self._publisher = (
+            None if camera is None else image_publisher(node, camera_namespace, image_reliability)
+        )
+        node.create_subscription(Bool, CAMERA_SWITCH_TOPIC, self._on_camera_switch, 10)
         self.on_frame: list[Callable[[Frame], None]] = []
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="sim-ros2-control", daemon=True)
         self.error: BaseException | None = None  # why the loop died
 
     # --- commands -------------------------------------------------------------------------
-    def _command(self, name: str, apply: Callable[[], None]) -> None:
+    def _command(self, controller: str, topic: str, apply: Callable[[], None]) -> None:
+        if controller != self.active:
+            self.ignored += 1
+            if self.ignored == 1:  # as ros2_control: the inactive controller takes nothing
+                log.warning("%s: the %s controller is not active: ignored", topic, controller)
+            return
         try:
             with self.lock:
                 apply()
             self.commands += 1
         except (ParameterError, inputs.Refused) as exc:
-            self.refused(f"{name}: {exc}")
+            self.refused(f"{topic}: {exc}")
 
-    def _vector(self, name: str, values) -> np.ndarray:  # noqa: ANN001
-        return finite_vector(name, values, self.arm.dof)
-
-    def _goal(self, q: np.ndarray) -> None:
+    def _inside(self, q: np.ndarray) -> np.ndarray:
         if not self.arm.limits.contains(q):
-            raise ParameterError("goal", q, "positions within the joint limits")
-        self.arm.move_to(q, blocking=False)
+            raise ParameterError("positions", q, "positions within the joint limits")
+        return q
 
     def _on_velocity(self, msg) -> None:  # noqa: ANN001
         def apply() -> None:
             v = self.arm.limits.velocity
-            self.arm.command_velocity(np.clip(self._vector("velocity", msg.data), -v, v))
+            qdot = finite_vector("velocity", msg.data, self.arm.dof)
+            self.arm.command_velocity(np.clip(qdot, -v, v))
 
-        self._command(self.controllers.velocity_topic, apply)
+        self._command("velocity", self.controllers.velocity_topic, apply)
 
     def _on_position(self, msg) -> None:  # noqa: ANN001
-        self._command(
-            self.controllers.position_topic, lambda: self._goal(self._vector("position", msg.data))
-        )
+        def apply() -> None:
+            q = self._inside(finite_vector("position", msg.data, self.arm.dof))
+            self.arm.move_to(q, blocking=False)  # the simulated arm's own move profile
+
+        self._command("trajectory", self.controllers.position_topic, apply)
 
     def _on_trajectory(self, msg) -> None:  # noqa: ANN001
         def apply() -> None:
-            joints = self.controllers.joints
-            unknown = [n for n in msg.joint_names if n not in joints]
-            if unknown:
-                raise inputs.Refused(f"unknown joints {', '.join(unknown)}")
-            index = inputs.name_index(msg.joint_names, joints, "the trajectory")
-            if not msg.points:
-                self.arm.stop()  # an empty trajectory: hold where the arm is
-                return
-            last = msg.points[-1].positions
-            self._goal(finite_vector("positions", last, len(msg.joint_names))[index])
+            points = waypoints(msg, self.controllers.joint_names)
+            for p in points:
+                self._inside(p.q)
+            if points:  # replaces the running trajectory, from the arm's state now
+                self.arm.follow(JointPath(self._state(), points))
+            else:  # an empty trajectory: hold where the arm is
+                self.arm.stop()
 
-        self._command(self.controllers.position_topic, apply)
+        self._command("trajectory", self.controllers.position_topic, apply)
+
+    def _on_camera_switch(self, msg) -> None:  # noqa: ANN001
+        if msg.data:
+            self.camera_on.set()
+        else:
+            self.camera_on.clear()
+
+    def _state(self) -> Waypoint:
+        return Waypoint(0.0, self.arm.joint_positions(), self.arm.joint_velocities())
 
     # --- the loop -------------------------------------------------------------------------
     def _publish_state(self) -> None:
@@ -191,6 +256,8 @@ class SimControl:
         if self.camera is None or now < self._next_frame:
             return None
         self._next_frame += self._camera_period
+        if not self.camera_on.is_set():
+            return None  # unplugged
         if self.real_time and self.pacer.behind(now) > self._camera_period:
             self.dropped += 1  # no time to render it
             return None

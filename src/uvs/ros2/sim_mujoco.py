@@ -2,8 +2,9 @@
 simulated ros2_control controllers; its camera on realsense2_camera's topics; the pick a user
 would make latched on :data:`~uvs.ros2.sim.TASK_TOPIC`.
 
-The world's controller follows a velocity until the next command (its wam_node-like 0.3 s
-timeout is lifted: a forward velocity controller does not time out).
+The world's controller is the physics underneath: the trajectory controller's points are its
+position set-points, every tick; it follows a velocity until the next command (its wam_node-like
+0.3 s timeout is lifted: a forward velocity controller does not time out).
 """
 
 from __future__ import annotations
@@ -29,7 +30,8 @@ def every_joint(world: MujocoWorld) -> MujocoArm:
 
 class MujocoSystem:
     """The simulated ros2_control arm and RealSense of ``world`` on ``node``, and ``task``
-    (``sim_time``, ``real_time``: see :class:`~uvs.ros2.sim.SimControl`)."""
+    (``active``, ``image_reliability``, ``sim_time``, ``real_time``: see
+    :class:`~uvs.ros2.sim.SimControl`)."""
 
     def __init__(
         self,
@@ -41,6 +43,8 @@ class MujocoSystem:
         camera_namespace: str = NAMESPACE,
         camera_rate: float = 30.0,
         camera: str = CAMERA,
+        active: str = "trajectory",
+        image_reliability: str = "reliable",
         sim_time: bool = False,
         real_time: bool = False,
     ):
@@ -54,6 +58,8 @@ class MujocoSystem:
             close_camera=world.close,
             camera_rate=camera_rate,
             camera_namespace=camera_namespace,
+            image_reliability=image_reliability,
+            active=active,
             sim_time=sim_time,
             real_time=real_time,
         )

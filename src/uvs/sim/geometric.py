@@ -87,7 +87,7 @@ class SimArm:
         self._q = self._checked("q0", q0)
         self._qdot = np.zeros(subset.dof)
         self._command = np.zeros(subset.dof)
-        self._move: _Trapezoid | None = None
+        self._move = None  # a path being followed: _Trapezoid, or follow's
         self._move_t = 0.0
         self.violations = 0
         self._history: deque[tuple[float, np.ndarray]] = deque(maxlen=int(2.0 / clock.period) + 2)
@@ -127,11 +127,16 @@ class SimArm:
         if np.any(delta > 0):  # keep every joint under its speed limit
             ratio = np.linalg.norm(goal - self._q) / np.maximum(delta, 1e-12)
             speed = min(speed, float(np.min(self.limits.velocity * ratio)))
-        self._move, self._move_t = _Trapezoid(self._q, goal, speed, self.move_accel), 0.0
         self._qdot[:] = 0.0
-        self._command = np.zeros(self.subset.dof)  # the goal is held after the move
+        self.follow(_Trapezoid(self._q, goal, speed, self.move_accel))
         while blocking and self._move is not None:
             self.clock.tick()
+
+    def follow(self, path) -> None:  # noqa: ANN001 (at(t) -> (q, qdot), duration)
+        """Follow ``path``'s positions from now (``path.at(t)``, ``t`` s from now, up to
+        ``path.duration``), then hold its end (a trajectory controller's setpoints)."""
+        self._move, self._move_t = path, 0.0
+        self._command = np.zeros(self.subset.dof)  # the end is held after the move
 
     def command_velocity(self, qdot: np.ndarray) -> None:
         """Follow joint velocity ``qdot`` (rad/s) until the next command or ``stop``."""

@@ -146,9 +146,14 @@ class WamController:
         goal = self._inside("q", q)
         if self._mode != "position":
             self.hold()
-        start = self._q_ref
-        self._trajectory = _Trapezoid(start.copy(), goal, self.move_speed, self.move_accel)
-        self._t0 = self.data.time
+        self.follow(_Trapezoid(self._q_ref.copy(), goal, self.move_speed, self.move_accel))
+
+    def follow(self, path) -> None:  # noqa: ANN001 (at(t) -> (q, qdot), duration)
+        """Position set-points ``path.at(t)`` (``t`` s from now) until ``path.duration``, then
+        hold the last (a trajectory controller's set-points through the position PID)."""
+        if self._mode != "position":
+            self.hold()
+        self._trajectory, self._t0 = path, self.data.time
 
     def track_velocity(self, qdot: np.ndarray, joints: np.ndarray) -> None:
         """Follow joint velocities ``qdot`` (rad/s) on the ``joints`` mask; the rest hold."""

@@ -147,6 +147,23 @@ class MujocoArm:
         while blocking and self.controller.moving:
             self.clock.tick()
 
+    def follow(self, path) -> None:  # noqa: ANN001 (at(t) -> (q, qdot), duration)
+        """The controller's position set-points along ``path`` (active joints; ``path.at(t)``,
+        ``t`` s from now, up to ``path.duration``), then its end held; locked joints hold."""
+        subset, mask = self.subset, self._mask
+
+        class Full:
+            duration = path.duration
+
+            @staticmethod
+            def at(t: float) -> tuple[np.ndarray, np.ndarray]:
+                q, qdot = path.at(t)
+                full = np.zeros(mask.size)
+                full[mask] = qdot
+                return subset.expand(q), full
+
+        self.controller.follow(Full)
+
     def command_velocity(self, qdot: np.ndarray) -> None:
         """wam_node's ``jnt_vel_cmd``: followed until 0.3 s pass without a new command."""
         qdot = finite_vector("qdot", qdot, self.dof)

@@ -1,0 +1,351 @@
+"""The simulated ros2_control lab enforces the real driver's rules, judged on the arm's true
+motion: the trajectory controller follows its points in time (a new trajectory replaces the
+running one, an empty one holds), only the active controller moves the arm, the forward velocity
+controller never times out, images may go out best-effort, and a camera can be unplugged."""
+
+from __future__ import annotations
+
+import logging
+import os
+import time
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+from builtin_interfaces.msg import Duration
+from conftest import require
+from cpu_load import cpu_hogs
+from sensor_msgs.msg import Image, JointState
+from std_msgs.msg import Bool, Float64MultiArray
+from test_ros2 import WAM, _wait
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from uvs.clock import SimClock
+from uvs.robots import ActiveSubset, robot
+from uvs.ros2.controllers import preset
+from uvs.ros2.env import Graph, private_domain
+from uvs.ros2.sim import SimControl
+from uvs.sim.geometric import SimArm
+
+NAMES = [f"wam_j{i}" for i in range(1, 8)]
+TRAJECTORY = "/joint_trajectory_controller/joint_trajectory"
+VELOCITY = "/forward_velocity_controller/commands"
+
+
+class Traced:
+    """A simulated arm whose every tick's (time, positions) and every ``follow`` and ``stop``
+    (simulated time of the call) are kept: the arm's true motion."""
+
+    def __init__(self, arm: SimArm):
+        self.arm, self.trace, self.follows, self.stops = arm, [], [], []
+        arm.clock.subscribe(lambda dt: self.trace.append((arm.clock.now() + dt, arm._q.copy())))
+
+    def __getattr__(self, name: str):  # noqa: ANN204
+        return getattr(self.arm, name)
+
+    def follow(self, path) -> None:  # noqa: ANN001
+        self.follows.append(self.arm.clock.now())
+        self.arm.follow(path)
+
+    def stop(self) -> None:
+        self.stops.append(self.arm.clock.now())
+        self.arm.stop()
+
+    def at(self, t: float) -> np.ndarray:
+        """The true positions at simulated time ``t`` (a tick's)."""
+        times = [s for s, _ in self.trace]
+        i = int(np.argmin(np.abs(np.array(times) - t)))
+        assert abs(times[i] - t) <= self.arm.clock.period, (t, times[0], times[-1])
+        return self.trace[i][1]
+
+    def until(self, t: float, timeout: float = 30.0) -> None:
+        assert _wait(lambda: self.arm.clock.now() > t, timeout), "the simulation stalled"
+
+
+def home() -> np.ndarray:
+    q = np.clip(WAM.home, WAM.lower, WAM.upper)
+    q[3] = 2.0  # J4 away from its limit
+    return q
+
+
+@pytest.fixture
+def graph() -> Iterator[Graph]:
+    """A graph of its own for each test (a closed simulation's node would still hear the
+    commands of the next test)."""
+    saved = dict(os.environ)
+    graph = Graph(private_domain())
+    try:
+        yield graph
+    finally:
+        graph.close()
+        os.environ.clear()
+        os.environ.update(saved)
+
+
+@pytest.fixture
+def lab(graph: Graph, request: pytest.FixtureRequest) -> Iterator[tuple[Traced, SimControl]]:
+    """The kinematic WAM behind the simulated controllers, ``active`` as the test's param."""
+    active = getattr(request, "param", "trajectory")
+    arm = Traced(SimArm(ActiveSubset(WAM, range(WAM.dof), locked=home()), home(), SimClock()))
+    sim = SimControl(graph.node(f"lab_{active}"), arm, preset("wam7"), active=active)
+    sim.start()
+    try:
+        yield arm, sim
+    finally:
+        sim.close()
+
+
+def publisher(graph: Graph, kind, topic: str):  # noqa: ANN001, ANN201
+    pub = graph.node("lab_commands").create_publisher(kind, topic, 10)
+    assert _wait(lambda: pub.get_subscription_count() > 0, 10.0)
+    return pub
+
+
+def point(t: float, q: np.ndarray, v: np.ndarray | None = None) -> JointTrajectoryPoint:
+    sec = int(t)
+    p = JointTrajectoryPoint(
+        positions=q.tolist(), time_from_start=Duration(sec=sec, nanosec=round((t - sec) * 1e9))
+    )
+    if v is not None:
+        p.velocities = v.tolist()
+    return p
+
+
+def trajectory(*points: JointTrajectoryPoint, names: list[str] = NAMES) -> JointTrajectory:
+    return JointTrajectory(joint_names=names, points=list(points))
+
+
+def hermite(s: float, T: float, q0, v0, q1, v1) -> np.ndarray:  # noqa: ANN001
+    """The cubic Hermite basis at fraction ``s`` of a ``T`` s segment."""
+    h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+    h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
+    return h00 * q0 + h10 * T * v0 + h01 * q1 + h11 * T * v1
+
+
+def test_a_trajectory_is_followed_in_its_time_under_load(lab, graph: Graph) -> None:  # noqa: ANN001
+    """Two CPU hogs beside it: from rest, a cubic segment to a point with velocities in 1 s, then
+    a linear one to a point with positions only at 2 s; the true positions at mid-segment are the
+    interpolation's, the arm is at the last point at 2 s and holds it."""
+    arm, sim = lab
+    q0 = arm.joint_positions()
+    q1, v1 = q0 + np.array([0.3, 0.2, 0, 0.1, 0, 0, 0]), np.array([0.2, 0, 0, 0.1, 0, 0, 0])
+    q2 = q0 + np.array([0.4, 0.1, 0, 0.2, 0, 0, 0])
+    with cpu_hogs():
+        pub = publisher(graph, JointTrajectory, TRAJECTORY)
+        pub.publish(trajectory(point(1.0, q1, v1), point(2.0, q2)))
+        assert _wait(lambda: arm.follows, 10.0)
+        (t0,) = arm.follows
+        arm.until(t0 + 2.5)
+    np.testing.assert_allclose(arm.at(t0 + 0.5), hermite(0.5, 1.0, q0, 0 * q0, q1, v1), atol=1e-6)
+    np.testing.assert_allclose(arm.at(t0 + 1.0), q1, atol=1e-6)
+    np.testing.assert_allclose(arm.at(t0 + 1.5), (q1 + q2) / 2, atol=1e-6)
+    np.testing.assert_allclose(arm.at(t0 + 2.0), q2, atol=1e-9)
+    np.testing.assert_allclose(arm.joint_positions(), q2, atol=1e-9)
+    assert sim.commands == 1 and sim.refused.count == 0
+
+
+def test_a_new_trajectory_replaces_the_running_one_from_where_the_arm_is(
+    lab,  # noqa: ANN001
+    graph: Graph,
+) -> None:
+    """A 3 s trajectory replaced 1 s in by a 1 s one: the second starts from the arm's state
+    when it arrived (position and velocity), the first goal is never reached."""
+    arm, _sim = lab
+    q0 = arm.joint_positions()
+    far, other = q0 + np.array([0.6, 0, 0, 0, 0, 0, 0]), q0 + np.array([0, 0.2, 0, 0, 0, 0, 0])
+    pub = publisher(graph, JointTrajectory, TRAJECTORY)
+    pub.publish(trajectory(point(3.0, far, 0 * far)))
+    assert _wait(lambda: arm.follows, 10.0)
+    arm.until(arm.follows[0] + 1.0)
+    pub.publish(trajectory(point(1.0, other, 0 * other)))
+    assert _wait(lambda: len(arm.follows) == 2, 10.0)
+    t1 = arm.follows[1]
+    arm.until(t1 + 1.5)
+    qa, dt = arm.at(t1), arm.clock.period
+    va = (arm.at(t1) - arm.at(t1 - dt)) / dt  # the arm's velocity as it arrived
+    assert va[0] > 0.05  # it was moving toward the first goal
+    expected = hermite(0.5, 1.0, qa, va, other, 0 * other)
+    np.testing.assert_allclose(arm.at(t1 + 0.5), expected, atol=2e-3)
+    np.testing.assert_allclose(arm.joint_positions(), other, atol=1e-9)
+    assert max(q[0] for _, q in arm.trace) < far[0] - 0.1
+
+
+def test_an_empty_trajectory_holds_where_the_arm_is(lab, graph: Graph) -> None:  # noqa: ANN001
+    arm, _sim = lab
+    q0 = arm.joint_positions()
+    pub = publisher(graph, JointTrajectory, TRAJECTORY)
+    pub.publish(trajectory(point(3.0, q0 + np.array([0.6, 0, 0, 0, 0, 0, 0]))))
+    assert _wait(lambda: arm.follows, 10.0)
+    arm.until(arm.follows[0] + 0.5)
+    pub.publish(trajectory())
+    assert _wait(lambda: arm.stops, 10.0)
+    (t1,) = arm.stops
+    arm.until(t1 + 1.0)
+    held = arm.at(t1 + 0.01)
+    assert held[0] - q0[0] > 0.05  # it had moved
+    np.testing.assert_array_equal(arm.joint_positions(), held)
+
+
+@pytest.mark.parametrize("lab", ["trajectory", "velocity"], indirect=True)
+def test_commands_to_the_inactive_controller_do_not_move_the_arm(
+    lab,  # noqa: ANN001
+    graph: Graph,
+    caplog: pytest.LogCaptureFixture,
+) -> None:
+    """Valid commands to the controller that is not active are ignored: counted, logged once,
+    the arm stays where it is (as on ur_robot_driver, which runs one of the two)."""
+    arm, sim = lab
+    q0 = arm.joint_positions()
+    if sim.active == "trajectory":
+        pub, msg = publisher(graph, Float64MultiArray, VELOCITY), Float64MultiArray(data=[0.1] * 7)
+    else:
+        pub = publisher(graph, JointTrajectory, TRAJECTORY)
+        msg = trajectory(point(0.5, q0 + 0.1))
+    with caplog.at_level(logging.WARNING, logger="uvs.ros2.sim"):
+        for _ in range(3):
+            pub.publish(msg)
+        assert _wait(lambda: sim.ignored == 3, 10.0)
+        arm.until(arm.clock.now() + 1.0)
+    np.testing.assert_array_equal(arm.joint_positions(), q0)
+    assert sim.commands == 0 and sim.refused.count == 0
+    assert len([r for r in caplog.records if "is not active: ignored" in r.message]) == 1
+
+
+@pytest.mark.parametrize("lab", ["velocity"], indirect=True)
+def test_the_forward_velocity_controller_keeps_the_last_command_forever(
+    lab,  # noqa: ANN001
+    graph: Graph,
+) -> None:
+    """One command and nothing after it: the arm goes on at that velocity (no timeout, as
+    ros2_controllers' forward controllers: a client that died leaves the arm moving)."""
+    arm, sim = lab
+    q0 = arm.joint_positions()
+    pub = publisher(graph, Float64MultiArray, VELOCITY)
+    pub.publish(Float64MultiArray(data=[0.1, 0, 0, -0.05, 0, 0, 0]))
+    assert _wait(lambda: sim.commands == 1, 10.0)
+    start = arm.clock.now()
+    arm.until(start + 3.0)
+    moved = arm.at(start + 3.0) - arm.at(start + 1.0)  # past any start-up ramp
+    np.testing.assert_allclose(moved, [0.2, 0, 0, -0.1, 0, 0, 0], atol=1e-6)
+    assert arm.joint_positions()[0] - q0[0] > 0.29
+
+
+def test_refused_trajectories_do_not_move_the_arm(lab, graph: Graph) -> None:  # noqa: ANN001
+    arm, sim = lab
+    q0 = arm.joint_positions()
+    pub = publisher(graph, JointTrajectory, TRAJECTORY)
+    bad = [
+        (trajectory(point(1.0, q0[:6]), names=NAMES[:6]), "has no joint wam_j7"),  # partial
+        (trajectory(point(1.0, q0 + 0.1), point(1.0, q0)), "not after"),
+        (trajectory(point(1.0, q0 + np.array([10.0, 0, 0, 0, 0, 0, 0]))), "joint limits"),
+        (trajectory(point(1.0, np.full(7, np.nan))), "positions"),
+        (trajectory(point(1.0, q0, np.zeros(3))), "velocities"),  # for 3 of 7 joints
+    ]
+    for n, (msg, reason) in enumerate(bad, 1):
+        pub.publish(msg)
+        assert _wait(lambda n=n: sim.refused.count == n, 10.0), sim.refused.last
+        assert reason in sim.refused.last
+    np.testing.assert_array_equal(arm.joint_positions(), q0)
+    assert not arm.follows and sim.commands == 0
+
+
+def test_joint_states_carry_the_tf_prefix_in_sorted_order(graph: Graph) -> None:
+    controllers = preset("ur", tf_prefix="left_")
+    ur = robot("ur5e")
+    q = np.clip(np.zeros(ur.dof), ur.lower, ur.upper)
+    arm = Traced(SimArm(ActiveSubset(ur, range(ur.dof), locked=q), q, SimClock()))
+    states = []
+    graph.node("prefix_probe").create_subscription(JointState, "/joint_states", states.append, 10)
+    sim = SimControl(graph.node("lab_prefix"), arm, controllers)
+    sim.start()
+    try:
+        assert _wait(lambda: states, 10.0)
+        pub = publisher(
+            graph, JointTrajectory, "/scaled_joint_trajectory_controller/joint_trajectory"
+        )
+        names = [f"left_{n}" for n in controllers.joints]
+        pub.publish(trajectory(point(0.2, q + 0.05), names=names))
+        assert _wait(lambda: arm.follows, 10.0)
+    finally:
+        sim.close()
+    assert list(states[-1].name) == sorted(names)
+
+
+@pytest.fixture
+def mujoco_lab(graph: Graph, request: pytest.FixtureRequest):  # noqa: ANN201
+    """The MuJoCo world behind the simulated controllers (``active`` as the param), images
+    best-effort; yields (system, follows: simulated times of the arm's ``follow`` calls,
+    colour images heard by a SENSOR_DATA subscriber)."""
+    require("mujoco")
+    from rclpy.qos import qos_profile_sensor_data
+
+    from uvs.ros2.sim_mujoco import MujocoSystem
+    from uvs.runs.build import demo_world
+
+    world, task = demo_world(0)
+    node = graph.node(f"mujoco_lab_{request.param}")
+    system = MujocoSystem(
+        node, world, task, preset("wam7"), active=request.param, image_reliability="best_effort"
+    )
+    arm, follows, images = system.control.arm, [], []
+    follow = arm.follow
+    arm.follow = lambda path: (follows.append(world.clock.now()), follow(path))
+    graph.node(f"mujoco_probe_{request.param}").create_subscription(
+        Image, "/camera/camera/color/image_raw", images.append, qos_profile_sensor_data
+    )
+    system.start()
+    try:
+        assert _wait(lambda: len(images) >= 3, 60.0), "no best-effort images"
+        yield system, follows, images
+    finally:
+        system.close()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mujoco_lab", ["trajectory"], indirect=True)
+def test_the_mujoco_lab_tracks_a_trajectory_in_its_time_and_its_camera_unplugs(
+    mujoco_lab,  # noqa: ANN001
+    graph: Graph,
+) -> None:
+    """The world's controller (the physics underneath) tracks a 1 s trajectory from rest: at
+    0.5 s the arm is half way (a symmetric cubic), at 1.5 s at the goal; best-effort images
+    came, and stop when the camera is unplugged."""
+    from uvs.ros2.sim import CAMERA_SWITCH_TOPIC
+
+    system, follows, images = mujoco_lab
+    arm, clock = system.control.arm, system.world.clock
+    q0 = arm.joint_positions()
+    goal = q0 + np.array([0.2, 0.1, 0, -0.1, 0, 0, 0])
+    publisher(graph, JointTrajectory, TRAJECTORY).publish(trajectory(point(1.0, goal, 0 * goal)))
+    assert _wait(lambda: follows, 10.0)
+    (t0,) = follows
+    assert _wait(lambda: clock.now() > t0 + 1.5, 30.0)
+    mid = system.world.arm.configuration_at(t0 + 0.5)  # the stepping view keeps the history
+    np.testing.assert_allclose(mid, (q0 + goal) / 2, atol=0.02)
+    np.testing.assert_allclose(arm.joint_positions(), goal, atol=3e-3)
+    publisher(graph, Bool, CAMERA_SWITCH_TOPIC).publish(Bool(data=False))
+    assert _wait(lambda: not system.control.camera_on.is_set(), 10.0)
+    time.sleep(0.5)
+    seen = len(images)
+    time.sleep(1.0)
+    assert len(images) == seen  # unplugged
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mujoco_lab", ["velocity"], indirect=True)
+def test_the_mujoco_forward_velocity_controller_never_times_out(
+    mujoco_lab,  # noqa: ANN001
+    graph: Graph,
+) -> None:
+    """One command: 2 s later the arm still moves at it (the world's own 0.3 s timeout is
+    lifted, as a forward controller has none)."""
+    system, _follows, _images = mujoco_lab
+    arm, clock = system.control.arm, system.world.clock
+    q0 = arm.joint_positions()
+    pub = publisher(graph, Float64MultiArray, VELOCITY)
+    pub.publish(Float64MultiArray(data=[0.1, 0, 0, 0, 0, 0, 0]))
+    assert _wait(lambda: system.control.commands == 1, 10.0)
+    t0 = clock.now()
+    assert _wait(lambda: clock.now() > t0 + 2.0, 30.0)
+    assert arm.joint_velocities()[0] == pytest.approx(0.1, abs=0.01)
+    assert arm.joint_positions()[0] - q0[0] > 0.15
