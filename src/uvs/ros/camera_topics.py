@@ -8,17 +8,16 @@ Depth travels as 16UC1 millimetres (0 = no data) and is metres (NaN = no data) i
 
 from __future__ import annotations
 
-import logging
 import threading
-import time
 import warnings
-from collections import deque
+from collections.abc import Callable
 
 import numpy as np
 
-from uvs.errors import Fault
+from uvs.features.live import StaleFrames, stamp_age
 from uvs.geometry import Intrinsics
 from uvs.hardware.messages import depth_metres, millimetres, same_intrinsics
+from uvs.hardware.pairing import FramePairing
 from uvs.protocols import Frame
 from uvs.ros import inputs
 from uvs.ros.env import import_ros
@@ -27,15 +26,12 @@ COLOR = "color/image_raw"
 COLOR_INFO = "color/camera_info"
 DEPTH = "aligned_depth_to_color/image_raw"
 DEPTH_INFO = "aligned_depth_to_color/camera_info"
-log = logging.getLogger(__name__)
 
 FRAME_BUFFER = 60  # frames kept on both ends of an image topic (2 s at 30 Hz)
 
 IMAGE_BUFFER_BYTES = 1 << 24  # rospy's socket buffer: above a 640 x 480 image, or frames pile up
 
-
-class StaleFrames(Fault):
-    """Camera frames stopped arriving (or only malformed ones arrive)."""
+__all__ = ["CameraPublisher", "RosCamera", "StaleFrames"]
 
 
 def image_message(array: np.ndarray, encoding: str, stamp, frame_id: str):  # noqa: ANN001, ANN201
@@ -103,18 +99,19 @@ class CameraPublisher:
 
 
 class RosCamera:
-    """A Camera reading realsense2_camera's topics: colour, aligned depth and camera_info.
+    """A Camera reading realsense2_camera's topics: colour, aligned depth and camera_info
+    (a :class:`uvs.features.live.LiveCamera`).
 
-    The last ``buffer`` colour frames (and depth images) are kept, so a consumer that falls
-    behind can still take every frame in order (:meth:`next_frame`); :meth:`read` is the newest.
-    Images are kept from the first camera_info on; one whose encoding, bytes or size (that of the
-    first camera_info) are wrong is refused (:mod:`uvs.ros.inputs`), as is a camera_info that
-    differs from the first.
+    A frame is a colour image and its depth image (:class:`~uvs.hardware.pairing.FramePairing`),
+    kept (the newest, for :meth:`read`) and handed to each of ``listeners`` in the subscription's
+    thread, in order; the subscriptions keep ``buffer`` images for their callbacks, which only
+    decode and pair them. Images are kept from the first camera_info on; one whose encoding,
+    bytes or size (that of the first camera_info) are wrong is refused (:mod:`uvs.ros.inputs`),
+    as is a camera_info that differs from the first.
 
-    A frame is stale ``stale_after`` s after it arrived, on the wall clock; on simulated time
-    (``/use_sim_time``), ``stale_after`` s of ROS time after its stamp: a simulation waiting
-    for its camera ages no frame, and the arm's clock watches the simulation itself
-    (:class:`~uvs.sim.pacing.FollowedClock`).
+    A frame's age is ROS time now minus its stamp (``rospy.get_time``: simulated time on
+    ``/use_sim_time``, else the system clock realsense2_camera stamps with), so every delay
+    after the exposure, uvs's own included, counts against ``stale_after``.
     """
 
     def __init__(
@@ -131,29 +128,27 @@ class RosCamera:
 
         ns = namespace.rstrip("/")
         self.topic, self.stale_after = f"{ns}/{COLOR}", stale_after
+        self.now: Callable[[], float] = rospy.get_time
+        self.listeners: list[Callable[[Frame], None]] = []
         self._lock = threading.Condition()
-        # (arrival, stamp, pixels), oldest first
-        self._colors: deque[tuple[float, float, np.ndarray]] = deque(maxlen=buffer)
-        self._depths: deque[tuple[float, float, np.ndarray]] = deque(maxlen=buffer)
+        self._frame: Frame | None = None
+        self._pairing = FramePairing(self._completed, depth=depth, keep=buffer)
         self.intrinsics: Intrinsics | None = None
         self.refused = inputs.Refusals(ns)
         images = {"queue_size": buffer, "buff_size": IMAGE_BUFFER_BYTES}
-        colors = self._store(self._colors, ("rgb8", "bgr8"))
+        colors = self._images(self._pairing.color, ("rgb8", "bgr8"))
         rospy.Subscriber(self.topic, Image, colors, **images)
         rospy.Subscriber(f"{ns}/{COLOR_INFO}", CameraInfo, self._on_info, queue_size=1)
         if depth:
-            depths = self._store(self._depths, ("16UC1",))
+            depths = self._images(self._pairing.depth, ("16UC1",))
             rospy.Subscriber(f"{ns}/{DEPTH}", Image, depths, **images)
-        self._want_depth = depth
-        self.sim_time = not rospy.rostime.is_wallclock()  # ages in ROS time since the stamps
-        self.ros_time = rospy.get_time
         with self._lock:
-            if not self._lock.wait_for(self._ready, timeout):
+            if not self._lock.wait_for(lambda: self._frame is not None, timeout):
                 raise StaleFrames(
                     f"no frames on {self.topic} within {timeout} s{self.refused.note()}"
                 )
 
-    def _store(self, frames: deque, encodings: tuple[str, ...]):  # noqa: ANN202
+    def _images(self, pair: Callable[[float, np.ndarray], None], encodings: tuple[str, ...]):  # noqa: ANN202
         def callback(msg) -> None:  # noqa: ANN001
             try:
                 pixels = inputs.image(msg, encodings)
@@ -167,11 +162,18 @@ class RosCamera:
                 return  # kept from the first camera_info on
             if msg.encoding == "bgr8":
                 pixels = np.ascontiguousarray(pixels[..., ::-1])
-            with self._lock:
-                frames.append((time.monotonic(), msg.header.stamp.to_sec(), pixels))
-                self._lock.notify_all()
+            pair(msg.header.stamp.to_sec(), pixels)
 
         return callback
+
+    def _completed(self, stamp: float, rgb: np.ndarray, depth: np.ndarray | None) -> None:
+        metres = None if depth is None else depth_metres(depth)
+        frame = Frame(rgb=rgb, depth=metres, stamp=stamp, intrinsics=self.intrinsics)
+        with self._lock:
+            self._frame = frame
+            self._lock.notify_all()
+        for listener in self.listeners:
+            listener(frame)
 
     def _on_info(self, msg) -> None:  # noqa: ANN001
         try:
@@ -183,52 +185,15 @@ class RosCamera:
             self.intrinsics = intrinsics
             self._lock.notify_all()
 
-    def _ready(self) -> bool:
-        return bool(self._colors) and (bool(self._depths) or not self._want_depth)
+    @property
+    def unpaired(self) -> int:
+        """Colour images dropped without a depth image."""
+        return self._pairing.unpaired
 
     def check(self) -> None:
-        """Raise :class:`StaleFrames` if the newest frame is older than ``stale_after``."""
-        with self._lock:
-            arrived, stamp = self._colors[-1][:2]
-        age = self.ros_time() - stamp if self.sim_time else time.monotonic() - arrived
-        if age > self.stale_after:
-            raise StaleFrames(
-                f"the newest frame on {self.topic} is {age:.2f} s old (limit {self.stale_after} s)"
-                + self.refused.note()
-            )
-
-    def newest_stamp(self) -> float:
-        with self._lock:
-            return self._colors[-1][1]
-
-    def frames_between(self, after: float, until: float) -> int:
-        """How many kept frames are stamped after ``after`` and before ``until``."""
-        with self._lock:
-            return sum(after < c[1] < until for c in self._colors)
-
-    def next_frame(self, after: float | None, timeout: float) -> Frame | None:
-        """The oldest kept frame stamped after ``after`` (None: the newest frame), waiting up to
-        ``timeout`` s for one; None if none came."""
-
-        def first() -> tuple[float, float, np.ndarray] | None:
-            if after is None:
-                return self._colors[-1]
-            return next((c for c in self._colors if c[1] > after), None)
-
-        with self._lock:
-            if not self._lock.wait_for(lambda: first() is not None, timeout):
-                return None
-            color = first()
-            t = color[1]
-            full = len(self._colors) == self._colors.maxlen
-            if after is not None and full and self._colors[0] is color:
-                log.warning(
-                    "%s: the consumer fell a whole buffer behind; frames were dropped", self.topic
-                )
-            depth = min(self._depths, key=lambda d: abs(d[1] - t), default=None)
-        metres = None if depth is None else depth_metres(depth[2])
-        return Frame(rgb=color[2].copy(), depth=metres, stamp=t, intrinsics=self.intrinsics)
+        """:class:`StaleFrames` if the newest frame is stamped over ``stale_after`` s ago."""
+        stamp_age(self, self._frame.stamp, self.refused.note())
 
     def read(self) -> Frame:
         self.check()
-        return self.next_frame(None, 0.0)
+        return self._frame

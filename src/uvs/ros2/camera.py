@@ -11,38 +11,33 @@ from __future__ import annotations
 
 import logging
 import threading
-import time
-from collections import deque
 from collections.abc import Callable
 
 import numpy as np
 
-from uvs.errors import Fault
+from uvs.features.live import StaleFrames, stamp_age
 from uvs.geometry import Intrinsics
 from uvs.hardware.messages import millimetres, same_intrinsics
+from uvs.hardware.pairing import FramePairing
 from uvs.protocols import Frame
 from uvs.ros2 import inputs
 from uvs.ros2.polled import Polled
+
+__all__ = ["CameraPublisher", "Ros2Camera", "StaleFrames"]
 
 log = logging.getLogger(__name__)
 
 NAMESPACE = "/camera/camera"
 COLOR, COLOR_INFO = "color/image_raw", "color/camera_info"
 DEPTH, DEPTH_INFO = "aligned_depth_to_color/image_raw", "aligned_depth_to_color/camera_info"
-# images a publisher keeps for its subscribers (2 s at 30 Hz), and colour and depth images
-# waiting for their pair
-QUEUE = 60
-# images a subscriber keeps (0.27 s at 30 Hz): a tracker a little behind catches up in order, one
-# further behind gets newer frames (the older are dropped), so the frames it measures stay
-# current (as the ROS 1 node's, uvs.ros.live_features)
-BACKLOG = 8
-PAIRING = 0.02  # s: colour and depth with stamps this close are one frame
+QUEUE = 60  # images a publisher keeps for its subscribers (2 s at 30 Hz)
+# images a subscriber keeps (1 s at 30 Hz) for its callback, which only decodes, pairs and hands
+# them on (uvs.features.live tracks them in a thread of its own): only a subscription thread
+# starved that long loses one
+BACKLOG = 30
+RELIABILITY = ("reliable", "best_effort")
 
 FrameListener = Callable[[Frame], None]
-
-
-class StaleFrames(Fault):
-    """Camera frames stopped arriving (or only refused ones arrive)."""
 
 
 def seconds(stamp) -> float:  # noqa: ANN001 (builtin_interfaces/Time)
@@ -77,20 +72,47 @@ def camera_info(intrinsics: Intrinsics, header):  # noqa: ANN001, ANN201
     )
 
 
+def image_qos(reliability: str = "best_effort"):  # noqa: ANN201 (rclpy QoSProfile)
+    """Images' QoS: "best_effort" realsense2_camera's ``SENSOR_DATA`` (depth 5, volatile), or
+    "reliable" (depth :data:`QUEUE`, volatile)."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+
+    if reliability not in RELIABILITY:
+        raise ValueError(f"image reliability {reliability!r}: one of {', '.join(RELIABILITY)}")
+    if reliability == "best_effort":
+        return qos_profile_sensor_data
+    return QoSProfile(depth=QUEUE, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def subscription_qos():  # noqa: ANN201 (rclpy QoSProfile)
+    """Best-effort, volatile, depth :data:`BACKLOG`: hears reliable and best-effort
+    publishers."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(depth=BACKLOG, reliability=ReliabilityPolicy.BEST_EFFORT)
+
+
 class CameraPublisher:
     """Publishes frames on ``namespace``/{color,aligned_depth_to_color}/{image_raw,camera_info},
-    stamped with the node's clock at publication or the stamp given."""
+    stamped with the node's clock at publication or the stamp given; images ``reliability``
+    (:func:`image_qos`), camera_info reliable."""
 
     def __init__(
-        self, node, namespace: str = NAMESPACE, frame_id: str = "camera_color_optical_frame"
-    ):  # noqa: ANN001, E501
+        self,
+        node,  # noqa: ANN001 (rclpy Node)
+        namespace: str = NAMESPACE,
+        frame_id: str = "camera_color_optical_frame",
+        *,
+        reliability: str = "reliable",
+    ):
         from sensor_msgs.msg import CameraInfo, Image
 
         ns = namespace.rstrip("/")
         self.node, self.frame_id = node, frame_id
-        self._color = node.create_publisher(Image, f"{ns}/{COLOR}", QUEUE)
+        images = image_qos(reliability)
+        self._color = node.create_publisher(Image, f"{ns}/{COLOR}", images)
         self._color_info = node.create_publisher(CameraInfo, f"{ns}/{COLOR_INFO}", QUEUE)
-        self._depth = node.create_publisher(Image, f"{ns}/{DEPTH}", QUEUE)
+        self._depth = node.create_publisher(Image, f"{ns}/{DEPTH}", images)
         self._depth_info = node.create_publisher(CameraInfo, f"{ns}/{DEPTH_INFO}", QUEUE)
 
     def publish(self, frame: Frame, stamp: float | None = None) -> float:
@@ -115,18 +137,18 @@ class CameraPublisher:
 
 
 class Ros2Camera:
-    """A Camera on realsense2_camera's ROS 2 topics: colour, aligned depth and camera_info.
+    """A Camera on realsense2_camera's ROS 2 topics: colour, aligned depth and camera_info
+    (a :class:`uvs.features.live.LiveCamera`).
 
-    A frame is a colour image and the depth image stamped within :data:`PAIRING` s of it
-    (whichever comes second completes it; frames complete in order); it is kept (the newest,
-    for :meth:`read`) and handed to each listener in the subscription's thread, in order.
+    Images are subscribed best-effort (:func:`subscription_qos`); a frame is a colour image and
+    its depth image (:class:`~uvs.hardware.pairing.FramePairing`), kept (the newest, for
+    :meth:`read`) and handed to each of ``listeners`` in the subscription's thread, in order.
     Images are taken from the first camera_info on; one whose encoding, bytes or size are wrong
     is refused, as is a camera_info that differs from the first (the newest camera_info is taken
     with each image, not handed to a callback: :class:`~uvs.ros2.polled.Polled`). Frames are
-    stamped with their header's time (s). A frame is stale ``stale_after`` s after it arrived
-    (wall clock); on a node with ``use_sim_time``, ``stale_after`` s of the node's ROS time after
-    its stamp (a simulation waiting for its camera ages no frame; the arm's clock watches the
-    simulation).
+    stamped with their header's time (s); a frame's age is the node clock's now minus its stamp
+    (ROS time on ``use_sim_time``, else the system clock realsense2_camera stamps with), so every
+    delay after the exposure, uvs's own included, counts against ``stale_after``.
     """
 
     def __init__(
@@ -147,25 +169,27 @@ class Ros2Camera:
         self.listeners: list[FrameListener] = []
         self._lock = threading.Condition()
         self._frame: Frame | None = None
-        self._arrived = -np.inf  # monotonic time of the newest frame
-        self._sim_time = bool(node.get_parameter("use_sim_time").value)
-        # (stamp, pixels), oldest first: colour images waiting for their depth, depth images
-        self._colors: deque[tuple[float, np.ndarray]] = deque(maxlen=QUEUE)
-        self._depths: deque[tuple[float, np.ndarray]] = deque(maxlen=QUEUE)
-        self.unpaired = 0  # colour images dropped without a depth image
-        self._want_depth = depth
+        self._pairing = FramePairing(self._completed, depth=depth)
         self._info = Polled(node, CameraInfo, f"{ns}/{COLOR_INFO}")
-        self._subs = [node.create_subscription(Image, self.topic, self._on_color, BACKLOG)]
+        qos = subscription_qos()
+        self._subs = [node.create_subscription(Image, self.topic, self._on_color, qos)]
         if depth:
-            self._subs.append(
-                node.create_subscription(Image, f"{ns}/{DEPTH}", self._on_depth, BACKLOG)
-            )
+            self._subs.append(node.create_subscription(Image, f"{ns}/{DEPTH}", self._on_depth, qos))
         with self._lock:
             if not self._lock.wait_for(lambda: self._frame is not None, timeout):
                 self.close()
                 raise StaleFrames(
                     f"no frames on {self.topic} within {timeout} s{self.refused.note()}"
                 )
+
+    @property
+    def unpaired(self) -> int:
+        """Colour images dropped without a depth image."""
+        return self._pairing.unpaired
+
+    def now(self) -> float:
+        """The node clock's time (s): ROS time on ``use_sim_time``, else the system clock."""
+        return self.node.get_clock().now().nanoseconds * 1e-9
 
     def _pixels(self, msg, encodings: tuple[str, ...]) -> np.ndarray | None:  # noqa: ANN001
         self._take_info()
@@ -187,39 +211,21 @@ class Ros2Camera:
             return
         if msg.encoding == "bgr8":
             pixels = np.ascontiguousarray(pixels[..., ::-1])
-        self._colors.append((seconds(msg.header.stamp), pixels))
-        self._complete()
+        self._pairing.color(seconds(msg.header.stamp), pixels)
 
     def _on_depth(self, msg) -> None:  # noqa: ANN001
         pixels = self._pixels(msg, ("16UC1", "32FC1"))
         if pixels is not None:
-            self._depths.append((seconds(msg.header.stamp), pixels))
-            self._complete()
+            self._pairing.depth(seconds(msg.header.stamp), pixels)
 
-    def _complete(self) -> None:
-        """Make frames of the waiting colour images, oldest first, as their depth arrives (one
-        whose depth never comes, a newer depth being here, is dropped)."""
-        while self._colors:
-            stamp, rgb = self._colors[0]
-            metres = None
-            if self._want_depth:
-                depth = next((d for d in self._depths if abs(d[0] - stamp) <= PAIRING), None)
-                if depth is None:
-                    if self._depths and self._depths[-1][0] > stamp + PAIRING:
-                        self._colors.popleft()
-                        self.unpaired += 1
-                        continue
-                    return
-                while self._depths[0] is not depth:
-                    self._depths.popleft()
-                metres = inputs.depth_metres(depth[1])
-            self._colors.popleft()
-            frame = Frame(rgb=rgb, depth=metres, stamp=stamp, intrinsics=self.intrinsics)
-            with self._lock:
-                self._frame, self._arrived = frame, time.monotonic()
-                self._lock.notify_all()
-            for listener in self.listeners:
-                listener(frame)
+    def _completed(self, stamp: float, rgb: np.ndarray, depth: np.ndarray | None) -> None:
+        metres = None if depth is None else inputs.depth_metres(depth)
+        frame = Frame(rgb=rgb, depth=metres, stamp=stamp, intrinsics=self.intrinsics)
+        with self._lock:
+            self._frame = frame
+            self._lock.notify_all()
+        for listener in self.listeners:
+            listener(frame)
 
     def _take_info(self) -> None:
         """Take the newest camera_info, if one arrived since the last (refused: it differs from
@@ -235,16 +241,8 @@ class Ros2Camera:
         self.intrinsics = intrinsics
 
     def check(self) -> None:
-        """:class:`StaleFrames` if the newest frame is over ``stale_after`` s old."""
-        if self._sim_time:
-            age = self.node.get_clock().now().nanoseconds * 1e-9 - self._frame.stamp
-        else:
-            age = time.monotonic() - self._arrived
-        if age > self.stale_after:
-            raise StaleFrames(
-                f"the newest frame on {self.topic} is {age:.2f} s old "
-                f"(limit {self.stale_after} s){self.refused.note()}"
-            )
+        """:class:`StaleFrames` if the newest frame is stamped over ``stale_after`` s ago."""
+        stamp_age(self, self._frame.stamp, self.refused.note())
 
     def next_frame(self, after: float, timeout: float) -> Frame | None:
         """The newest frame once one is stamped after ``after``, waiting up to ``timeout`` s."""
