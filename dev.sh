@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # One entry point for users and CI: creates or reuses .venv, installs uvs, then runs
-#   ./dev.sh demo [ARGS]   the main job (uvs demo); installs uvs[sim,gui]
+#   ./dev.sh demo [ARGS]   the main job (uvs demo); installs uvs[sim,gui] (gui: OpenCV with its
+#                          window; the headless extra is the other OpenCV, for servers)
 #   ./dev.sh test [ARGS]   the whole test suite (pytest on every core; add -m "not slow" to skip
 #                          end-to-end tests, -n 0 for one process);
 #                          installs uvs[dev,sim,gui,dynamics]
@@ -73,11 +74,15 @@ ensure_venv() {  # ensure_venv PROFILE
     # the distribution was called "uvs" before it became uvs-servo: drop that one from old venvs
     "$VENV/bin/python" -m pip uninstall -q -y uvs 2>/dev/null || true
     pip_install -e ".[${EXTRAS[$profile]}]"
-    # Both OpenCV wheels (base: headless; gui extra: Qt) fill the same cv2 folder: reinstall the
-    # GUI one last so its files are the ones in place.
-    local cv
-    cv=$("$VENV/bin/python" -c 'from importlib.metadata import version; print(version("opencv-contrib-python"))')
-    pip_install --force-reinstall --no-deps "opencv-contrib-python==$cv"
+    # One OpenCV wheel (every profile has the gui extra's). A venv made before the base stopped
+    # installing the headless one still has it: both fill the same cv2 folder, so removing it
+    # takes files of the GUI wheel with it, which is then reinstalled.
+    if "$VENV/bin/python" -m pip show -q opencv-contrib-python-headless 2>/dev/null; then
+        "$VENV/bin/python" -m pip uninstall -q -y opencv-contrib-python-headless
+        local cv
+        cv=$("$VENV/bin/python" -c 'from importlib.metadata import version; print(version("opencv-contrib-python"))')
+        pip_install --force-reinstall --no-deps "opencv-contrib-python==$cv"
+    fi
     for other in "${!EXTRAS[@]}"; do
         if includes "$profile" "$other"; then touch "$VENV/.installed-$other-$hash"; fi
     done

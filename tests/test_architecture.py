@@ -90,7 +90,8 @@ def test_the_design_map_names_every_package_and_matches_the_import_layers() -> N
     on_disk = {
         p.stem if p.is_file() else p.name
         for p in (ROOT / "src" / "uvs").iterdir()
-        if (p.suffix == ".py" and p.stem != "__init__") or (p / "__init__.py").is_file()
+        if (p.suffix == ".py" and p.stem not in ("__init__", "__main__"))
+        or (p / "__init__.py").is_file()
     }
     assert set(design) == on_disk, "docs/DESIGN.md's package table is out of date"
     ranks = [

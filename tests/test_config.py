@@ -12,12 +12,10 @@ from uvs.cli.main import main
 from uvs.errors import ConfigError
 from uvs.runs.config import RunConfig, load_config, parse_overrides
 
-EXAMPLES = Path(__file__).parents[1] / "examples"
 
-
-@pytest.mark.parametrize("name", ["wam_3dof.toml", "wam_2dof.toml", "wam_3dof_ros.toml"])
+@pytest.mark.parametrize("name", ["wam_3dof", "wam_2dof", "wam_3dof_ros"])
 def test_examples_are_valid(name: str) -> None:
-    cfg = load_config(EXAMPLES / name)
+    cfg = load_config(name)  # found by name: the shipped example
     scene = cfg.servo_scene()
     assert [j + 1 for j in scene.active] == cfg.arm.active_joints
     for (low, high), j in zip(scene.target_ranges, scene.active, strict=True):

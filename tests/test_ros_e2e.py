@@ -179,11 +179,11 @@ def test_stale_joint_states_stop_the_uvs_node(tmp_path: Path) -> None:
 
 @pytest.mark.slow
 def test_servo_config_with_world_ros_reaches_over_the_topics(tmp_path: Path) -> None:
-    """``uvs servo --config examples/wam_3dof_ros.toml``: the config's UVS node on a simulated
+    """``uvs servo --config wam_3dof_ros``: the config's UVS node on a simulated
     wam_node and camera (the task is the simulated system's pick)."""
     from uvs.ros.launch import RosSystem, free_port
 
-    config = Path(__file__).parents[1] / "examples" / "wam_3dof_ros.toml"
+    config = "wam_3dof_ros"  # the shipped example, by name
     with RosSystem("127.0.0.1", free_port(), tmp_path) as system:
         system.env.update(_cache(tmp_path))
         system.start_master()

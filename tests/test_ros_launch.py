@@ -34,7 +34,7 @@ pytestmark = pytest.mark.ros
 
 def test_the_parameter_file_is_the_toml_example() -> None:
     params = validated(RunConfig, **yaml.safe_load(PARAMS.read_text()))
-    assert params == load_config(ROOT / "examples" / "wam_3dof_ros.toml")
+    assert params == load_config("wam_3dof_ros")
 
 
 def _env(system, tmp_path: Path) -> dict[str, str]:  # noqa: ANN001

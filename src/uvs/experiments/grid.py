@@ -2,7 +2,7 @@
 ``[grid]`` table of field = [values], and a ``[sweep]`` table (episodes, first seed). Every
 point of the product runs the same seeds; one table row per point.
 
-Example (``examples/grid_alpha_solver.toml``)::
+Example (the shipped ``grid_alpha_solver``, ``src/uvs/examples/``)::
 
     world = "geometric"
     [sweep]
