@@ -572,13 +572,14 @@ def test_stale_camera_frames_stop_the_uvs_node(ros_node: None) -> None:
     np.testing.assert_array_equal(before.position, after.position)  # held
 
 
-def test_ros_camera_keeps_frames_for_a_consumer_that_falls_behind(ros_node: None) -> None:
-    """Frames that arrived while nobody read them are all there, oldest first."""
+def test_ros_camera_hands_every_frame_to_its_listeners_in_order(ros_node: None) -> None:
+    """Every frame the publisher sends once the camera is there reaches a listener, in order
+    (a listener that only queues them: uvs.features.live tracks them in a thread)."""
     from uvs.geometry import Intrinsics
     from uvs.protocols import Frame
     from uvs.ros.camera_topics import CameraPublisher, RosCamera
 
-    publisher = CameraPublisher("/behind")
+    publisher = CameraPublisher("/in_order")
     intrinsics = Intrinsics(100.0, 100.0, 31.5, 23.5, 64, 48)
 
     def frame(i: int) -> Frame:
@@ -586,7 +587,7 @@ def test_ros_camera_keeps_frames_for_a_consumer_that_falls_behind(ros_node: None
 
     import threading
 
-    connected = threading.Event()
+    connected, seen = threading.Event(), []
 
     def pump() -> None:  # until the camera is there, then ten numbered frames
         while not connected.is_set():
@@ -598,15 +599,14 @@ def test_ros_camera_keeps_frames_for_a_consumer_that_falls_behind(ros_node: None
 
     thread = threading.Thread(target=pump, daemon=True)
     thread.start()
-    camera = RosCamera("/behind", depth=False, timeout=10.0)
+    camera = RosCamera("/in_order", depth=False, timeout=10.0)
+    camera.listeners.append(lambda f: seen.append(int(f.rgb[0, 0, 0])))
     connected.set()
     thread.join()
-    time.sleep(0.2)
-    seen, stamp = [], -np.inf
-    while (got := camera.next_frame(stamp, timeout=0.0)) is not None:
-        seen.append(int(got.rgb[0, 0, 0]))
-        stamp = got.stamp
-    assert seen[-10:] == list(range(1, 11))
+    deadline = time.monotonic() + 10.0
+    while seen[-1:] != [10] and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert [n for n in seen if n] == list(range(1, 11))
     assert camera.read().rgb[0, 0, 0] == 10  # read: the newest
 
 
@@ -689,7 +689,7 @@ def test_a_tracker_slower_than_the_camera_skips_ahead(ros_node: None, backlog: f
         assert features.skipped > 0 and max(np.diff(seen) % 256) > 1
     else:
         assert features.skipped == 0 and set(np.diff(seen) % 256) == {1}
-        assert "the tracker fell over 1.0 s behind" in str(lost)
+        assert "was tracked within 1.0 s of its clock" in str(lost)
 
 
 def test_sim_camera_never_skips_a_frame_of_simulated_time(ros_node: None) -> None:
@@ -962,7 +962,7 @@ class _FakeClock:
 def test_gui_run_waits_on_the_arms_clock() -> None:
     """The GUI's waits are the arm's clock's (simulated time under /clock), in slices between
     which the newest tracked frame is shown."""
-    from uvs.ros.uvs_node import SHOW, GuiRun
+    from uvs.interface.gui_run import SHOW, GuiRun
 
     class Features:
         looks = 0

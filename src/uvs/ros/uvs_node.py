@@ -9,22 +9,20 @@ task): during a run it ends the run with its reason, the arm stopped.
 
 With ``gui`` the user picks the region and target in the task GUI on the camera topics
 (:func:`uvs.interface.selection.pick_selection`), and the same window then shows the run
-(:class:`GuiRun`).
+(:class:`~uvs.interface.gui_run.GuiRun`).
 """
 
 from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-from uvs.control.records import StepRecord
 from uvs.errors import Fault
 from uvs.features.task import Task
-from uvs.interface.overlay import OverlayView, view_from
-from uvs.protocols import Clock, FeatureLost, TrackState
+from uvs.interface.gui_run import GuiRun, pick_task
+from uvs.protocols import FeatureLost
 from uvs.robots import robot
 from uvs.ros.camera_topics import RosCamera
 from uvs.ros.env import check_master, init_node
@@ -33,62 +31,12 @@ from uvs.ros.task import wait_for_task
 from uvs.ros.wam_client import WamClient
 from uvs.tracking import make_tracker
 
-if TYPE_CHECKING:
-    from uvs.interface.gui import TaskGUI
-
 log = logging.getLogger(__name__)
 
 TARGET_TOPIC = "/uvs/tracked_target"  # a target region's tracked centre (GUI pick with ``t``)
 # What stops the UVS node: while connecting the CLI reports it as one line; during a run it ends
 # the run with its reason, the arm stopped.
 STOPS = (Fault, FeatureLost)
-SHOW = 0.02  # s of the arm's clock between two looks for a newly tracked frame in the GUI
-
-
-class GuiRun:
-    """The arm's clock (wall or simulated time) whose waits show the run in the task GUI, and an
-    observer of the servo.
-
-    Every wait (the servo's velocity steps, the arm's ``move_to``) shows each newly tracked frame
-    with the overlay: the region and the target while exploring, then the servo's plan and step.
-    The GUI's keys work: stop and quit request the run's stop (the GUI's ``stop`` signal, which
-    the servo loop checks between motions and within velocity steps); pause stops the arm's
-    velocity stream and blocks :meth:`sleep` until resumed (a ``move_to`` under way, at most one
-    exploratory motion, still ends).
-    """
-
-    def __init__(self, gui: TaskGUI, features: LiveFeatures, goal: np.ndarray, clock: Clock):
-        self.gui, self.features, self.goal, self.clock = gui, features, goal, clock
-        self.waypoints: np.ndarray | None = None
-        self._shown: float | None = None
-
-    def on_plan(self, waypoints: np.ndarray, _goal: np.ndarray) -> None:
-        self.waypoints = waypoints
-
-    def on_step(self, record: StepRecord) -> None:
-        self.gui.on_step(record)
-
-    def now(self) -> float:
-        return self.clock.now()
-
-    def sleep(self, seconds: float) -> None:
-        """Wait ``seconds`` of the arm's clock (with its watchdogs) in slices of :data:`SHOW`,
-        showing the newest tracked frame after each."""
-        end = self.clock.now() + seconds
-        while (remaining := end - self.clock.now()) > 0:
-            self.clock.sleep(min(remaining, SHOW))
-            tracked = self.features.latest(self._shown, 0.0)
-            if tracked is not None:
-                frame, state = tracked
-                self._shown = frame.stamp
-                self.gui.on_frame(frame, self._view(state))
-
-    def _view(self, state: TrackState) -> OverlayView:
-        layout = self.features.layout
-        if self.waypoints is None:
-            target = layout.uv(self.goal, 0)[0]
-            return OverlayView(state.corners, state.center, target, phase="exploring")
-        return view_from(self.gui.record, layout, 0, state, self.waypoints)
 
 
 @dataclass(frozen=True)
@@ -100,6 +48,7 @@ class UvsSettings:
     wam_namespace: str = "/wam"
     camera_namespace: str = "/camera"
     tracker: str = "esm"
+    redetect: bool | None = None  # None: the tracker's default
     depth: bool = True
     task: Task | None = None  # None: the simulated system's pick (uvs.ros.task.TASK_TOPIC)
     gui: bool = False  # pick the task in the task GUI, which then shows the run (task unused)
@@ -149,17 +98,20 @@ def connect(settings: UvsSettings, node_name: str = "uvs_servo") -> UvsSession:
             s.camera_namespace, depth=s.depth, timeout=s.connect_timeout, stale_after=s.stale_after
         )
         if s.gui:
-            gui, task = _pick(camera, s)
+            gui, task = pick_task(s.camera_namespace, camera, s.depth, "uvs ros servo")
         else:
             task = s.task or wait_for_task(timeout=s.connect_timeout)
-        features = LiveFeatures(camera, make_tracker(s.tracker), depth=s.depth)
+        features = LiveFeatures(camera, make_tracker(s.tracker, redetect=s.redetect), depth=s.depth)
         goal = features.layout.check_target(task.goal, "target")
         features.start(task.regions[0])
         started.append(features)
         target = None
         if task.target_regions is not None:
             target = LiveFeatures(
-                camera, make_tracker(s.tracker), depth=s.depth, topic=TARGET_TOPIC
+                camera,
+                make_tracker(s.tracker, redetect=s.redetect),
+                depth=s.depth,
+                topic=TARGET_TOPIC,
             )
             target.start(task.target_regions[0])
             started.append(target)
@@ -176,13 +128,3 @@ def connect(settings: UvsSettings, node_name: str = "uvs_servo") -> UvsSession:
     view = arm.clock = GuiRun(gui, features, goal, arm.clock)
     gui.arm = arm  # stopped on pause
     return UvsSession(s, arm, features, goal, view, target)
-
-
-def _pick(camera: RosCamera, settings: UvsSettings) -> tuple[TaskGUI, Task]:
-    """The user's pick in the task GUI on ``camera`` (its window then shows the run)."""
-    from uvs.interface.selection import pick_selection
-
-    gui, regions, goal, targets = pick_selection(
-        {settings.camera_namespace: camera}, settings.depth, "uvs ros servo"
-    )
-    return gui, Task(regions, goal, targets)
