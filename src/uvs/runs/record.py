@@ -1,5 +1,6 @@
 """A run recorded to its folder: the step log, the summary, the plots and the annotated video,
-the same for simulated and real runs."""
+the same for simulated and real runs. The summary says what ran: the uvs version and commit,
+the start time, the configuration with its derived defaults filled in."""
 
 from __future__ import annotations
 
@@ -7,13 +8,15 @@ import json
 import math
 import time
 from collections.abc import Sequence
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
 from uvs.control.records import Observer
 from uvs.interface.recorder import RunRecorder
 from uvs.interface.trace import JointTrace
-from uvs.runs.config import RunConfig
+from uvs.runs.config import MARKER, PRIVILEGED, RunConfig
+from uvs.runs.provenance import provenance
 from uvs.runs.run import Run, RunResult
 
 VIDEO, GIF = "run.mp4", "run.gif"
@@ -27,8 +30,39 @@ def run_folder(run: Run, name: str) -> Path:
     return folder
 
 
-def summary_of(run: Run, result: RunResult) -> dict[str, Any]:
-    """The run's ``summary.json``: outcome, errors, and the configuration it ran with."""
+def now_utc() -> str:
+    """The time now, ISO 8601 in UTC (a run's ``started_at``)."""
+    return datetime.now(UTC).isoformat(timespec="milliseconds")
+
+
+def resolved_config(run: Run) -> dict[str, Any]:
+    """``run``'s configuration as ``--config`` reads it, with the defaults derived from the
+    scene and the world filled in: the active joints that ran, the simulated start position,
+    the camera count and depth, the registration trackers' re-detection. A null left means a
+    choice (e.g. ``target``: the automatic pick), not an unknown default."""
+    cfg = run.config
+    data = cfg.model_dump(mode="json")
+    data["arm"]["active_joints"] = [j + 1 for j in run.arm.active_joints]
+    if run.world is not None:
+        data["arm"]["start"] = list(cfg.servo_scene().start)
+    data["cameras"]["count"], data["cameras"]["depth"] = cfg.camera_count, cfg.depth
+    tracker = cfg.tracker.name
+    if cfg.tracker.redetect is None and run.tracked is not None and _registration(tracker):
+        data["tracker"]["redetect"] = True
+    return data
+
+
+def _registration(tracker: str) -> bool:
+    from uvs.tracking.factory import ALIASES, OPENCV_TRACKERS
+
+    return (
+        tracker not in (PRIVILEGED, MARKER) and ALIASES.get(tracker, tracker) not in OPENCV_TRACKERS
+    )
+
+
+def summary_of(run: Run, result: RunResult, started: str) -> dict[str, Any]:
+    """The run's ``summary.json``: outcome, errors, what ran (uvs version, commit, the start
+    time ``started``) and the configuration it ran with (:func:`resolved_config`)."""
     servo, cfg = result.servo, run.config
     summary = {
         "success": result.success,
@@ -50,7 +84,9 @@ def summary_of(run: Run, result: RunResult) -> dict[str, Any]:
         "tracker": cfg.tracker.name if cfg.world != "geometric" else "projected points",
         "goal": servo.goal.tolist(),
         "final_jacobian": servo.jacobian.tolist() if servo.steps else None,
-        "config": cfg.model_dump(mode="json"),
+        **provenance(),
+        "started_at": started,
+        "config": resolved_config(run),
     }
     if result.true_errors is not None:
         summary["true_final_error_px"], summary["true_final_depth_error_m"] = result.true_errors
@@ -74,8 +110,9 @@ def record(run: Run, folder: Path, observers: Sequence[Observer] = ()) -> dict[s
         run.tracked.subscribe(video)
         observers = [*observers, video]
     with RunRecorder(folder, run.layout) as recorder:
+        started = now_utc()
         result = run.execute([recorder, *observers])
-        summary = summary_of(run, result)
+        summary = summary_of(run, result, started)
         extra = []
         if video is not None:
             video.close(folder / GIF)
@@ -87,7 +124,7 @@ def record(run: Run, folder: Path, observers: Sequence[Observer] = ()) -> dict[s
 
 def record_failure(folder: Path, config: RunConfig, reason: str) -> dict[str, Any]:
     """The summary of a run that raised instead of ending with an outcome (written to
-    ``folder``): a fault, with the exception as its reason."""
+    ``folder``): a fault, with the exception as its reason, and what ran (as configured)."""
     summary = {
         "success": False,
         "outcome": "fault",
@@ -96,6 +133,7 @@ def record_failure(folder: Path, config: RunConfig, reason: str) -> dict[str, An
         "final_error_px": None,
         "seed": config.seed,
         "world": config.world,
+        **provenance(),
         "config": config.model_dump(mode="json"),
     }
     (folder / "summary.json").write_text(json.dumps(summary, indent=2), encoding="utf-8")
