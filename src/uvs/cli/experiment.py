@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -32,7 +33,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         epilog="examples:\n  uvs experiment model --episodes 200 --seed 0\n"
         "  uvs experiment cameras --episodes 100 --world mujoco --json\n"
         "  uvs experiment solvers --workers 2 --results solvers.jsonl --resume\n"
-        "  uvs experiment grid --config examples/grid_alpha_solver.toml --plot grid.png\n"
+        "  uvs experiment grid --config grid_alpha_solver --plot grid.png\n"
         "  uvs experiment model --ray local",
         formatter_class=HelpFormatter,
     )
@@ -85,15 +86,27 @@ def add_sweep_flags(parser: argparse.ArgumentParser) -> None:
 
 
 def sweep_executor(args: argparse.Namespace, progress: bool = True) -> Any:
-    """The :class:`~uvs.experiments.executor.Executor` the flags ask for, its settings checked."""
+    """The :class:`~uvs.experiments.executor.Executor` the flags ask for, its settings checked;
+    its progress bar only on a terminal."""
     from uvs.experiments.executor import Executor
 
+    progress = progress and sys.stderr.isatty()
     executor = Executor(args.workers, args.ray, args.results, args.resume, progress)
     executor.check()
     return executor
 
 
 def run(args: argparse.Namespace) -> int:
+    """The experiment's table; an interrupt ends the sweep at once (its finished episodes kept
+    in ``--results``)."""
+    try:
+        return _run(args)
+    except KeyboardInterrupt:
+        kept = "" if args.results is None else f": the finished episodes are in {args.results}"
+        raise KeyboardInterrupt(f"interrupted{kept} (--resume goes on)" if kept else "") from None
+
+
+def _run(args: argparse.Namespace) -> int:
     if args.name == GRID:
         return run_grid(args)
     for flag in ("config", "plot"):

@@ -135,7 +135,7 @@ def main(argv: list[str] | None = None) -> int:
         with handling_signals(signal.default_int_handler):  # SIGTERM as Ctrl-C
             return _run(argv)
     except KeyboardInterrupt as exc:  # outside a run, or a second interrupt within one
-        print(f"uvs: {exc or 'interrupted'}", file=sys.stderr)
+        print(f"uvs: {str(exc) or 'interrupted'}", file=sys.stderr)
         return EXIT_STATUS
 
 
