@@ -1,23 +1,30 @@
-"""An ``ArmDriver`` over ros2_control's standard interfaces (any arm: UR, Franka, Kinova, the
-simulated system).
+"""An ``ArmDriver`` over ros2_control's standard controllers (any arm: UR, Franka, Kinova, the
+simulated system), through exactly one of them: the one a lab's driver can run.
 
-Joint states come from ``/joint_states`` (picked by name, in any order; other joints ignored),
-taken when a reading, a command or the watchdog needs the newest (:class:`~uvs.ros2.polled.Polled`:
-no executor callback per message; a state's age is from its reception by the middleware).
-Velocities go to a ``JointGroupVelocityController`` (``/<velocity>/commands``), streamed at
-``rate`` Hz of wall time while a command holds (by a thread of the client's own, not an rclpy
-timer: every executor wake costs the process ~0.3 ms of Python under the GIL, which the servo
-thread's wake-ups then wait on) and zeros on stop; positions go to a
-``joint_trajectory_controller`` (one point, reached in a time set by the joint speed limits) or a
-forward position controller. Forward controllers never time out by themselves, so the client's
-watchdog sends zeros and ends the stream as soon as its joint states are older than
-``stale_after``. Every wait is bounded; every failure is a :class:`~uvs.errors.Fault`.
+``interface="trajectory"`` (the default) drives the joint trajectory controller only: a move is
+one trajectory to its target, a velocity is short segments that end at rest
+(:func:`~uvs.ros2.segments.velocity_segment`), re-sent while the command holds, each replacing
+the last, and a stop is a trajectory to rest; if this process dies, the arm is at rest within
+one segment. ``interface="velocity"`` drives the forward velocity controller only, moves
+included (a velocity profile with feedback on the joint states until settled, within a
+deadline); a forward controller keeps its last command forever, so the client's watchdog sends
+zeros once its joint states are older than ``stale_after``, but nothing stops the arm if the
+process dies: a warning says so when the arm is created. Commands go out from a thread of the
+client's own at ``rate`` Hz of wall time, not an rclpy timer (every executor wake costs the
+process Python under the GIL, which the servo thread's wake-ups then wait on). A controller that
+is not there or does not move the arm is a :class:`DriverFault` naming it and the command that
+activates it. Every wait is bounded; every failure is a :class:`~uvs.errors.Fault`.
 
-On a node with ``use_sim_time`` (a simulation's ``/clock``) a run's waits (:attr:`Ros2Arm.clock`)
-and a move's deadline are on the node's ROS time, and the client starts once /clock has reached
-it (ROS time is 0 until then); staleness stays on the wall clock (the simulation publishes joint
-states while its clock waits for a camera frame; one whose clock stands still for
-:data:`~uvs.sim.pacing.CLOCK_STALL` s hangs).
+Joint states (``controllers.joint_states``, picked by name, in any order; other joints ignored)
+are the newest received (:class:`~uvs.ros2.polled.Polled`); their age counts from their
+reception by the middleware on the wall clock, not from their header stamp: the stamp is on the
+driver's clock (another host's, or a simulation's ROS time, which stands still while it waits
+for a camera frame), and the reception already counts this process' own delays. On a node with
+``use_sim_time`` a run's waits (:attr:`Ros2Arm.clock`) and a trajectory move's deadline are on the
+node's ROS time, and the client starts once /clock has reached it (ROS time is 0 until then); one
+whose clock stands still for :data:`~uvs.sim.pacing.CLOCK_STALL` s hangs.
+
+Over 300 lines: both interfaces share the state, the stream and its watchdogs under one lock.
 """
 
 from __future__ import annotations
@@ -30,20 +37,23 @@ from collections.abc import Sequence
 import numpy as np
 
 from uvs.clock import WallClock
-from uvs.errors import Fault, ParameterError, finite_vector, in_range, positive
+from uvs.errors import Fault, ParameterError, choice, finite_vector, in_range, positive
 from uvs.protocols import JointLimits
 from uvs.robots import RobotDescription
-from uvs.ros2 import inputs
-from uvs.ros2.controllers import Controllers
+from uvs.ros2 import inputs, segments
+from uvs.ros2.controllers import Controllers, activation
 from uvs.ros2.polled import Polled
 from uvs.sim.pacing import CLOCK_STALL, FollowedClock
 
 log = logging.getLogger(__name__)
 
+INTERFACES = ("trajectory", "velocity")
 SETTLED = 2e-3  # rad: a move is done within this of its target
 STILL = 1e-2  # rad/s: ... and with joints slower than this
 SETTLE_MARGIN = (2.0, 3.0)  # a move must settle within factor x its planned time + s
-MIN_MOVE_TIME = 0.2  # s: the shortest trajectory sent
+MIN_MOVE_TIME = 0.2  # s: the shortest move planned
+FOLLOW = (0.05, 1.0)  # rad, s: once velocity commands would have moved a joint this far over
+FOLLOWED = 0.25  # at least this long, it must have moved this fraction of it (else: inactive)
 
 
 class StaleData(Fault):
@@ -61,10 +71,11 @@ def move_time(delta: np.ndarray, velocity: np.ndarray, speed: float) -> float:
 
 
 class Ros2Arm:
-    """An arm with ``robot``'s limits behind ``controllers``, driven on rclpy ``node``.
+    """An arm with ``robot``'s limits behind ``controllers``' ``interface`` controller, driven on
+    rclpy ``node``.
 
     Joint vectors are in active-joint space; the other joints are held at the positions read when
-    the client connected.
+    the client connected. :attr:`speed` (a fraction of the joint speed limits) times the moves.
     """
 
     def __init__(
@@ -74,6 +85,7 @@ class Ros2Arm:
         active_joints: Sequence[int],
         controllers: Controllers,
         *,
+        interface: str = "trajectory",
         rate: float = 50.0,
         stale_after: float = 0.5,
         connect_timeout: float = 5.0,
@@ -81,7 +93,7 @@ class Ros2Arm:
     ):
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Float64MultiArray
-        from trajectory_msgs.msg import JointTrajectory
+        from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
         self.node, self.robot, self.controllers = node, robot, controllers
         self.dof = robot.dof
@@ -92,16 +104,24 @@ class Ros2Arm:
         self.active_joints = tuple(int(j) for j in active_joints)
         if not self.active_joints or any(not 0 <= j < self.dof for j in self.active_joints):
             raise ParameterError("active_joints", active_joints, f"indices in 0..{self.dof - 1}")
+        self.interface = choice("interface", interface, INTERFACES)
+        velocity = interface == "velocity"
+        if not velocity and controllers.trajectory is None:
+            raise ParameterError(
+                "interface", interface, "'velocity' (these controllers have no trajectory one)"
+            )
         self._idx = list(self.active_joints)
-        self.joint_names = tuple(controllers.joints[j] for j in self._idx)
+        self._names = list(controllers.joint_names)
+        self.joint_names = tuple(self._names[j] for j in self._idx)
         self.limits = JointLimits(
             np.asarray(robot.lower)[self._idx],
             np.asarray(robot.upper)[self._idx],
             np.asarray(robot.velocity_limits)[self._idx],
         )
+        self._full_limits = np.asarray(robot.velocity_limits, float)
         self.rate = in_range("rate", rate, 10.0, 1000.0)
         self.stale_after = positive("stale_after", stale_after)
-        self.speed = in_range("speed", speed, 0.0, 1.0, low_open=True)
+        self.speed = speed
         if node.get_parameter("use_sim_time").value:  # with the watchdogs of the simulation
             ros_clock = node.get_clock()
             self.clock = FollowedClock(
@@ -114,26 +134,68 @@ class Ros2Arm:
         else:
             self.clock = WallClock()
             self._now = self.clock.now
-        self._Float64MultiArray, self._JointTrajectory = Float64MultiArray, JointTrajectory
+        self.controller = controllers.velocity if velocity else controllers.trajectory
+        other = controllers.trajectory or controllers.position if velocity else controllers.velocity
+        self._activate = activation(self.controller, other)
+        self._Float64MultiArray = Float64MultiArray
+        self._trajectory = (JointTrajectory, JointTrajectoryPoint)
         self._lock = threading.Lock()
         self._state: tuple[float, np.ndarray, np.ndarray | None] | None = None
-        self._velocity: np.ndarray | None = None  # full-length command while streaming
-        self._moving = False  # a position command may be under way
-        self.refused = inputs.Refusals("/joint_states")
-        self._states = Polled(node, JointState, "/joint_states")
-        self._vel_pub = node.create_publisher(Float64MultiArray, controllers.velocity_topic, 10)
-        kind = JointTrajectory if controllers.trajectory else Float64MultiArray
-        self._pos_pub = node.create_publisher(kind, controllers.position_topic, 10)
-        deadline = time.monotonic() + connect_timeout
-        while (missing := self._missing(f"within {connect_timeout} s")) is not None:
-            if time.monotonic() > deadline:
-                self.close()
-                raise missing
-            time.sleep(0.01)
+        self._velocity: np.ndarray | None = None  # full-length command while it holds
+        self._goal: tuple[np.ndarray, float] | None = None  # velocity interface: target, deadline
+        self._sent = np.zeros(self.dof)  # velocity interface: the last velocity sent
+        self._moving = False  # trajectory interface: a move may be under way
+        self._failure: DriverFault | None = None  # a move's (velocity interface)
+        self._fault: DriverFault | None = None  # the controller does not follow: sticky
+        self.refused = inputs.Refusals(controllers.joint_states)
+        self._states = Polled(node, JointState, controllers.joint_states)
+        kind = Float64MultiArray if velocity else JointTrajectory
+        topic = controllers.velocity_topic if velocity else controllers.position_topic
+        self._pub = node.create_publisher(kind, topic, 10)
+        self.topic = self._pub.topic_name
+        if velocity:
+            log.warning(
+                "driving %s: a forward controller keeps its last command, so if this process "
+                "dies while the arm moves, the arm goes on until the lab stops it (while it "
+                "lives, stale joint states send zeros); interface='trajectory' stops by itself",
+                self.controller,
+            )
+        try:
+            self._connect(connect_timeout)
+        except Fault:
+            self.close()
+            raise
         self.locked = self._full_positions()
+        self._ticked = time.monotonic()  # the stream's last tick
+        self._follow = (np.zeros(self.dof), np.zeros(self.dof), None, self._ticked)
         self._closed = threading.Event()
         self._streamer = threading.Thread(target=self._streaming, name="uvs-stream", daemon=True)
         self._streamer.start()
+
+    @property
+    def speed(self) -> float:
+        """The fraction (0, 1] of the joint speed limits the next moves are timed by."""
+        return self._speed
+
+    @speed.setter
+    def speed(self, value: float) -> None:
+        self._speed = in_range("speed", value, 0.0, 1.0, low_open=True)
+
+    def _connect(self, timeout: float) -> None:
+        """Wait for a usable state and, on ROS time, the clock; then for the controller's
+        subscription (the errors name what never came)."""
+        deadline = time.monotonic() + timeout
+        while (missing := self._missing(f"within {timeout} s")) is not None:
+            if time.monotonic() > deadline:
+                raise missing
+            time.sleep(0.01)
+        while self._pub.get_subscription_count() == 0:
+            if time.monotonic() > deadline:
+                raise DriverFault(
+                    f"nothing subscribes to {self.topic} within {timeout} s: is {self.controller}"
+                    f" loaded and active? ({self._activate})"
+                )
+            time.sleep(0.01)
 
     # --- readings -------------------------------------------------------------------------
     def _take(self) -> None:
@@ -143,7 +205,7 @@ class Ros2Arm:
             return
         msg, arrived = taken
         try:
-            q, qdot = inputs.joint_state(msg, self.controllers.joints)
+            q, qdot = inputs.joint_state(msg, self._names)
         except inputs.Refused as exc:
             self.refused(exc)
             return
@@ -158,7 +220,8 @@ class Ros2Arm:
         with self._lock:
             self._take()
             if self._state is None:
-                return StaleData(f"no usable /joint_states {within}{self.refused.note()}")
+                topic = self._states.subscription.topic_name
+                return StaleData(f"no usable {topic} {within}{self.refused.note()}")
         return None
 
     def _age(self) -> float:
@@ -168,8 +231,17 @@ class Ros2Arm:
 
     def _stale(self, age: float) -> StaleData:
         return StaleData(
-            f"/joint_states are {age:.2f} s old (limit {self.stale_after} s){self.refused.note()}"
+            f"{self._states.subscription.topic_name} are {age:.2f} s old "
+            f"(limit {self.stale_after} s){self.refused.note()}"
         )
+
+    def _now_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Where the arm is now and its velocity, from the newest state moved on by its age
+        (under the lock; the velocity is the command's when the states carry none)."""
+        arrived, q, qdot = self._state
+        if qdot is None:
+            qdot = np.zeros(self.dof) if self._velocity is None else self._velocity
+        return q + qdot * (time.monotonic() - arrived), qdot
 
     def _full_positions(self) -> np.ndarray:
         with self._lock:
@@ -188,101 +260,169 @@ class Ros2Arm:
 
     # --- commands -------------------------------------------------------------------------
     def _send_velocity(self, full: np.ndarray) -> None:
-        self._vel_pub.publish(self._Float64MultiArray(data=full.tolist()))
+        self._sent = full
+        self._pub.publish(self._Float64MultiArray(data=full.tolist()))
 
-    def _send_position(self, target: np.ndarray | None, duration: float = 0.0) -> None:
-        """A one-point trajectory to ``target`` (None: an empty one, which holds)."""
-        if self.controllers.trajectory is None:
-            q = self._full_positions() if target is None else target
-            self._pos_pub.publish(self._Float64MultiArray(data=q.tolist()))
-            return
-        msg = self._JointTrajectory(joint_names=list(self.controllers.joints))
-        if target is not None:
-            from trajectory_msgs.msg import JointTrajectoryPoint
+    def _send_trajectory(self, points: list[segments.Point]) -> None:
+        self._pub.publish(segments.message(*self._trajectory, self._names, points))
 
-            point = JointTrajectoryPoint(positions=target.tolist(), velocities=[0.0] * self.dof)
-            point.time_from_start.sec = int(duration)
-            point.time_from_start.nanosec = int((duration % 1.0) * 1e9)
-            msg.points = [point]
-        self._pos_pub.publish(msg)
+    def _not_followed(self) -> DriverFault:
+        return DriverFault(f"{self.topic}: is {self.controller} active? ({self._activate})")
 
     def move_to(self, q: np.ndarray, blocking: bool = True) -> None:
-        """Move to ``q`` (refused outside the limits); if blocking, wait until it is there and
-        still, within :data:`SETTLE_MARGIN` of the planned time."""
+        """Move to ``q`` (refused outside the limits) in a time set by :attr:`speed`; if
+        blocking, wait until it is there and still, within :data:`SETTLE_MARGIN` of that."""
         target = self._expand("q", q, self.locked)
         if not self.limits.contains(target[self._idx]):
             raise ParameterError("q", q, f"within {self.limits.lower} .. {self.limits.upper}")
-        with self._lock:
-            self._end_stream()
         start = self._full_positions()  # StaleData: no move from an unknown position
-        full_limits = np.asarray(self.robot.velocity_limits)
-        duration = move_time(target - start, full_limits, self.speed)
-        self._moving = True
-        self._send_position(target, duration)
+        duration = move_time(target - start, self._full_limits, self.speed)
         factor, margin = SETTLE_MARGIN
-        deadline = self._now() + factor * duration + margin
-        while blocking:
+        bound = factor * duration + margin
+        with self._lock:
+            if self._fault is not None:
+                raise self._fault
+            self._velocity = None
+            if self.interface == "velocity":
+                self._goal, self._failure = (target, time.monotonic() + bound), None
+            else:
+                self._moving = True
+                self._send_trajectory([(duration, target, np.zeros(self.dof))])
+        if blocking:
+            self._settle(target, bound)
+
+    def _settle(self, target: np.ndarray, bound: float) -> None:
+        deadline = self._now() + bound
+        while True:
             now_q = self._full_positions()
             with self._lock:
-                qdot = self._state[2]
+                qdot, goal, failure = self._state[2], self._goal, self._failure
+            if failure is not None:
+                raise failure
             still = qdot is None or float(np.max(np.abs(qdot))) < STILL
-            if float(np.max(np.abs(now_q - target))) < SETTLED and still:
+            if goal is None and float(np.max(np.abs(now_q - target))) < SETTLED and still:
                 self._moving = False
                 return
             if self._now() > deadline:
+                self.stop()
                 raise DriverFault(
-                    f"{self.controllers.position_topic}: no arrival at "
-                    f"{np.round(target, 3).tolist()} within {factor * duration + margin:.1f} s"
+                    f"{self.topic}: no arrival at {np.round(target, 3).tolist()} within "
+                    f"{bound:.1f} s: is {self.controller} active? ({self._activate})"
                 )
             time.sleep(0.005)
 
     def command_velocity(self, qdot: np.ndarray) -> None:
-        """Stream ``qdot`` (active joints; the others 0) until the next command or ``stop``."""
+        """Hold ``qdot`` (active joints; the others 0) until the next command or ``stop``."""
         qdot = finite_vector("qdot", qdot, len(self._idx))
         if np.any(np.abs(qdot) > self.limits.velocity):
             log.warning("velocity %s clipped to the joint limits %s", qdot, self.limits.velocity)
             qdot = np.clip(qdot, -self.limits.velocity, self.limits.velocity)
         full = self._expand("qdot", qdot, np.zeros(self.dof))
         with self._lock:
+            if self._fault is not None:
+                self._end()
+                raise self._fault
             if (age := self._age()) > self.stale_after:
-                self._end_stream()
+                self._end()
                 raise self._stale(age)
-            self._velocity, self._moving = full, False
-            self._send_velocity(full)
+            self._velocity, self._goal, self._moving = full, None, False
+            self._send()
+
+    def _send(self) -> None:
+        """The command that holds, once (under the lock)."""
+        if self.interface == "velocity":
+            self._send_velocity(self._velocity)
+        else:
+            q, _ = self._now_state()
+            self._send_trajectory(segments.velocity_segment(q, self._velocity))
 
     def _streaming(self) -> None:
         period = 1.0 / self.rate
         while not self._closed.wait(period):
-            self._stream()
+            try:
+                self._tick(period)
+            except Exception:  # the stream must go on (and the arm stop) whatever one tick did
+                log.exception("the command stream's tick failed")
 
-    def _stream(self) -> None:
-        """Repeat the held velocity; zeros and no more once the states are stale."""
+    def _tick(self, period: float) -> None:
+        """Re-send the command that holds, or the next velocity of a move; once the states are
+        stale, end the command (zeros to the velocity controller); watch that the arm follows."""
         with self._lock:  # publish under the lock: a stop() is never overtaken
-            if self._velocity is None:
+            then, self._ticked = self._ticked, time.monotonic()
+            if self._velocity is None and self._goal is None:
                 return
             if (age := self._age()) > self.stale_after:
-                log.error("%s; velocity stream stopped (zeros sent)", self._stale(age))
-                self._end_stream()
-            else:
-                self._send_velocity(self._velocity)
+                log.error("%s; commands stopped", self._stale(age))
+                self._end()
+                return
+            self._watch_following(self._ticked - then)
+            if self._goal is not None:
+                self._approach(period)
+            elif self._velocity is not None:
+                self._send()
 
-    def _end_stream(self) -> None:
-        """Zeros once and no more stream (under the lock)."""
-        if self._velocity is not None:
-            self._velocity = None
+    def _approach(self, period: float) -> None:
+        """The velocity interface's move: its next velocity, zeros once settled or late."""
+        target, deadline = self._goal
+        q, qdot = self._now_state()
+        error = target - q
+        measured = self._state[2]
+        moving = measured is not None and float(np.max(np.abs(measured))) >= STILL
+        if float(np.max(np.abs(error))) < SETTLED and not moving:
+            self._goal = None
             self._send_velocity(np.zeros(self.dof))
+        elif time.monotonic() > deadline:
+            self._goal = None
+            self._send_velocity(np.zeros(self.dof))
+            self._failure = DriverFault(
+                f"{self.topic}: no arrival at {np.round(target, 3).tolist()} in time: "
+                f"is {self.controller} active? ({self._activate})"
+            )
+            log.error("%s", self._failure)
+        else:
+            top = self.speed * self._full_limits
+            self._send_velocity(segments.approach(error, self._sent, top, period))
+
+    def _watch_following(self, dt: float) -> None:
+        """After velocity commands worth :data:`FOLLOW` rad on some joints over :data:`FOLLOW`
+        s (a message lost to discovery, the states' lag; across commands and stops), one of them
+        must have moved :data:`FOLLOWED` of it; else the controller is not active (under the
+        lock)."""
+        expected, travel, last, since = self._follow
+        now, q = self._ticked, self._state[1]
+        commanded = self._sent if self._goal is not None else self._velocity
+        expected = expected + np.abs(commanded) * dt
+        if last is not None:
+            travel = travel + np.abs(q - last)
+        due = expected > FOLLOW[0]
+        if np.any(due) and now - since >= FOLLOW[1]:
+            if np.all(travel[due] < FOLLOWED * expected[due]):  # one may be at a limit
+                self._fault = self._not_followed()
+                log.error("the arm does not follow the commands: %s", self._fault)
+                self._end()
+            expected, travel, since = np.zeros(self.dof), np.zeros(self.dof), now
+        self._follow = (expected, travel, q, since)
+
+    def _end(self) -> None:
+        """No command holds any more (under the lock): the velocity controller gets zeros, the
+        trajectory controller a stop to rest from where the arm is."""
+        held = self._velocity is not None or self._goal is not None or self._moving
+        self._velocity = self._goal = None
+        self._moving = False
+        if not held:
+            return
+        if self.interface == "velocity":
+            self._send_velocity(np.zeros(self.dof))
+        elif time.monotonic() - self._state[0] <= self.stale_after:
+            self._send_trajectory(segments.to_rest(*self._now_state()))
+        else:  # where it is is unknown: a segment ends at rest by itself
+            log.error("no stop sent to %s: the joint states are stale", self.controller)
 
     def stop(self) -> None:
-        """Zero velocity and end the stream; a position move under way is ended (an empty
-        trajectory: the controller holds where the arm is)."""
+        """End any command or move: zero velocity, or a trajectory to rest where the arm is."""
         with self._lock:
-            self._end_stream()
-        if self._moving:
-            self._moving = False
-            try:
-                self._send_position(None)
-            except Fault as exc:  # stale states: nothing to hold at (logged, not raised)
-                log.error("could not stop a move: %s", exc)
+            self._take()
+            self._end()
 
     def close(self) -> None:
         """Stop, then leave the graph (the node stays the caller's)."""
@@ -292,6 +432,5 @@ class Ros2Arm:
         if streamer is not None:
             self._closed.set()
             streamer.join(timeout=1.0)
-        for entity in (self._vel_pub, self._pos_pub):
-            self.node.destroy_publisher(entity)
+        self.node.destroy_publisher(self._pub)
         self._states.close()

@@ -1,0 +1,56 @@
+"""What a ros2_control arm client sends, as numbers: trajectory points that end at rest, and the
+velocity profile of a move through a forward velocity controller.
+
+A joint trajectory controller follows a trajectory's points in time (``time_from_start``, from
+its arrival: the header stamp is 0) and replaces the trajectory it follows with each new one,
+from the arm's current state; recent ros2_controllers refuse an empty trajectory and, unless
+``allow_nonzero_velocity_at_trajectory_end``, one whose last point moves. So every trajectory
+here ends with a point at rest, and a velocity is held by :func:`velocity_segment`'s short
+segments re-sent while the command holds: if they stop coming, the arm comes to rest within
+:data:`SEGMENT` + :data:`RAMP` s of the last one.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+SEGMENT = 0.2  # s a velocity segment holds its velocity (the streaming thread re-sends sooner)
+RAMP = 0.1  # s from a velocity to rest at constant deceleration
+ACCEL_TIME = 0.25  # s a velocity-controlled move takes to reach its speed
+GAIN = 5.0  # 1/s: a velocity-controlled move's feedback near its target
+
+Point = tuple[float, np.ndarray, np.ndarray]  # time_from_start (s), positions, velocities
+
+
+def velocity_segment(q: np.ndarray, qdot: np.ndarray) -> list[Point]:
+    """From ``q``: ``qdot`` for :data:`SEGMENT` s, then to rest in :data:`RAMP` s (a cubic
+    between a moving point and one at rest ``qdot * RAMP / 2`` on is a constant deceleration)."""
+    held = q + qdot * SEGMENT
+    return [(SEGMENT, held, qdot), (SEGMENT + RAMP, held + qdot * RAMP / 2, np.zeros_like(q))]
+
+
+def to_rest(q: np.ndarray, qdot: np.ndarray) -> list[Point]:
+    """From ``q`` moving at ``qdot``: to rest in :data:`RAMP` s at constant deceleration."""
+    return [(RAMP, q + qdot * RAMP / 2, np.zeros_like(q))]
+
+
+def message(kind: type, point_kind: type, names: list[str], points: list[Point]):  # noqa: ANN201
+    """A ``trajectory_msgs/JointTrajectory`` (``kind``) of ``points`` for joints ``names``,
+    started on arrival (header stamp 0)."""
+    msg = kind(joint_names=names)
+    for t, q, qdot in points:
+        point = point_kind(positions=q.tolist(), velocities=qdot.tolist())
+        sec, nanosec = divmod(round(t * 1e9), 1_000_000_000)
+        point.time_from_start.sec, point.time_from_start.nanosec = sec, nanosec
+        msg.points.append(point)
+    return msg
+
+
+def approach(error: np.ndarray, previous: np.ndarray, top: np.ndarray, dt: float) -> np.ndarray:
+    """The next velocity of a move ``error`` from its target, ``previous`` the last one sent:
+    at most ``top`` per joint, changing by at most ``top / ACCEL_TIME`` per second, slow enough
+    to stop at that deceleration, and :data:`GAIN` x the error near the target."""
+    accel = top / ACCEL_TIME
+    brake = np.sqrt(2.0 * accel * np.abs(error))
+    wanted = np.sign(error) * np.minimum.reduce([top, brake, GAIN * np.abs(error)])
+    return np.clip(wanted, previous - accel * dt, previous + accel * dt)
