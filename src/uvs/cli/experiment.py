@@ -115,6 +115,9 @@ def _run(args: argparse.Namespace) -> int:
             raise ParameterError(f"--{flag}", value, "nothing: only grid takes it")
     from uvs.experiments.tables import format_table, run_experiment
 
+    if args.world == "mujoco":
+        import uvs.sim.mujoco  # noqa: F401  (no sim extra: one line before any episode, not each)
+
     rows = run_experiment(
         args.name,
         200 if args.episodes is None else args.episodes,
