@@ -71,7 +71,8 @@ class VideoRecorder:
         if self._last is not None:
             self._show(*self._last, max(1, round(self.fps * END_HOLD)))
 
-    def _view(self, state: TrackState) -> OverlayView:
+    def view(self, state: TrackState) -> OverlayView:
+        """The view of the next frame (its tracked ``state``), from the latest records."""
         if self.waypoints is None:  # exploring: the tracked region (and the target)
             text = caption(None, None, self.result, self.explore)
             return OverlayView(state.corners, state.center, self.goal, caption=text)
@@ -86,7 +87,7 @@ class VideoRecorder:
         self._show(frame, state, 1)
 
     def _show(self, frame: Frame, state: TrackState, repeat: int) -> None:
-        view = self._view(state)
+        view = self.view(state)
         self._emit(frame, draw_overlay(frame.rgb, view), repeat)
         if self.gui is not None:
             self.gui.on_frame(frame, view)
