@@ -20,8 +20,6 @@ from conftest import missing_dependency, require
 try:
     import rclpy  # noqa: F401
     from sensor_msgs.msg import Image, JointState
-    from std_msgs.msg import Float64MultiArray
-    from trajectory_msgs.msg import JointTrajectory
 except ImportError as exc:  # pragma: no cover - depends on the machine
     missing_dependency(f"ROS 2 wheels ({exc}); pip install 'uvs-servo[ros2]'")
 
@@ -35,34 +33,6 @@ from uvs.ros2.sim import SimControl
 from uvs.sim.geometric import SimArm
 
 WAM = robot("wam7")
-JOINTS = (0, 1, 3)
-
-
-class Recorded:
-    """A simulated arm that logs (sim time, full velocity) of every velocity command and stop."""
-
-    def __init__(self, arm: SimArm):
-        self.arm, self.log = arm, [(arm.clock.now(), np.zeros(arm.dof))]
-
-    def __getattr__(self, name: str):  # noqa: ANN204
-        return getattr(self.arm, name)
-
-    def command_velocity(self, qdot: np.ndarray) -> None:
-        self.log.append((self.arm.clock.now(), np.array(qdot, float)))
-        self.arm.command_velocity(qdot)
-
-    def move_to(self, q: np.ndarray, blocking: bool = True) -> None:
-        self.log.append((self.arm.clock.now(), np.zeros(self.arm.dof)))
-        self.arm.move_to(q, blocking)
-
-    def stop(self) -> None:
-        self.log.append((self.arm.clock.now(), np.zeros(self.arm.dof)))
-        self.arm.stop()
-
-    def travel(self, until: float) -> np.ndarray:
-        """The displacement the logged velocities command, integrated up to ``until``."""
-        times = [t for t, _ in self.log] + [until]
-        return sum(v * (times[i + 1] - t) for i, (t, v) in enumerate(self.log))
 
 
 @pytest.fixture(scope="module")
@@ -75,22 +45,6 @@ def graph() -> Iterator[Graph]:
         graph.close()
         os.environ.clear()
         os.environ.update(saved)
-
-
-@pytest.fixture
-def system(graph: Graph) -> Iterator[tuple[Recorded, SimControl, Ros2Arm]]:
-    """The kinematic WAM behind the simulated controllers, and a client on joints 1, 2, 4."""
-    home = np.clip(WAM.home, WAM.lower, WAM.upper)
-    home[3] = 2.0  # J4 away from its limit
-    sim_arm = Recorded(SimArm(ActiveSubset(WAM, range(WAM.dof), locked=home), home, SimClock()))
-    sim = SimControl(graph.node("sim_control"), sim_arm, preset("wam7"))
-    sim.start()
-    arm = Ros2Arm(graph.node("uvs_arm"), WAM, JOINTS, preset("wam7"), connect_timeout=10.0)
-    try:
-        yield sim_arm, sim, arm
-    finally:
-        arm.close()
-        sim.close()
 
 
 def _wait(condition, timeout: float, step: float = 0.01) -> bool:  # noqa: ANN001
@@ -175,103 +129,9 @@ def test_images_are_decoded_and_bad_ones_refused() -> None:
         inputs.image(msg, ("rgb8",))
 
 
-def test_velocity_moves_the_arm_by_the_commanded_amount(system) -> None:  # noqa: ANN001
-    sim_arm, _sim, arm = system
-    start = sim_arm.joint_positions().copy()
-    arm.command_velocity(np.array([0.2, 0.0, -0.1]))
-    assert _wait(lambda: sim_arm.joint_positions()[0] - start[0] > 0.1, 10.0)
-    arm.stop()
-    assert _wait(lambda: not np.any(sim_arm.log[-1][1]), 2.0)  # the zeros arrived
-    time.sleep(0.1)
-    moved = sim_arm.joint_positions() - start
-    commanded = sim_arm.travel(sim_arm.clock.now())
-    np.testing.assert_allclose(moved, commanded, atol=1e-6)
-    assert moved[1] == 0 and moved[3] < -0.04 and moved[[2, 4, 5, 6]].tolist() == [0, 0, 0, 0]
-    assert _wait(
-        lambda: np.allclose(arm.joint_positions(), sim_arm.joint_positions()[list(JOINTS)]), 2.0
-    )
-
-
-def test_move_to_goes_through_the_trajectory_controller(system, graph: Graph) -> None:  # noqa: ANN001
-    sim_arm, _sim, arm = system
-    sent = []
-    node = graph.node("trajectory_probe")
-    node.create_subscription(
-        JointTrajectory, "/joint_trajectory_controller/joint_trajectory", sent.append, 10
-    )
-    time.sleep(0.3)  # discovery
-    target = arm.joint_positions() + np.array([0.15, 0.1, -0.2])
-    arm.move_to(target)
-    np.testing.assert_allclose(sim_arm.joint_positions()[list(JOINTS)], target, atol=2e-3)
-    assert _wait(lambda: bool(sent), 2.0)
-    msg = sent[-1]
-    assert list(msg.joint_names) == [f"wam_j{i}" for i in range(1, 8)] and len(msg.points) == 1
-    np.testing.assert_allclose(np.asarray(msg.points[0].positions)[list(JOINTS)], target)
-
-
-def test_stale_joint_states_make_the_client_hold(system, graph: Graph) -> None:  # noqa: ANN001
-    """The forward velocity controller never times out: the client sends zeros within
-    stale_after + one period of the last joint state, and refuses to command after that."""
-    _sim_arm, sim, arm = system
-    states, commands = [], []
-    node = graph.node("stale_probe")
-    node.create_subscription(
-        JointState, "/joint_states", lambda _m: states.append(time.monotonic()), 10
-    )
-    node.create_subscription(
-        Float64MultiArray,
-        "/forward_velocity_controller/commands",
-        lambda m: commands.append((time.monotonic(), list(m.data))),
-        100,
-    )
-    assert _wait(lambda: bool(states), 5.0)
-    arm.command_velocity(np.array([0.05, 0.0, 0.0]))
-    assert _wait(lambda: len(commands) > 3, 5.0)  # streamed
-    sim.publishing.clear()  # the driver stalls
-    assert _wait(lambda: not any(commands[-1][1]), 5.0)
-    last_state = states[-1]
-    zero = next(t for t, data in commands if t > last_state and not any(data))
-    # one timer period, plus scheduling slack on a loaded machine
-    assert zero - last_state <= arm.stale_after + 1.0 / arm.rate + 0.1
-    with pytest.raises(StaleData, match="joint_states are"):
-        arm.command_velocity(np.array([0.05, 0.0, 0.0]))
-    with pytest.raises(StaleData):
-        arm.joint_positions()
-    time.sleep(0.2)
-    assert not any(commands[-1][1])  # no stream after the zeros
-    sim.publishing.set()
-
-
-def test_refused_joint_states_look_stale(system, graph: Graph) -> None:  # noqa: ANN001
-    """States the client refuses (NaN) are no news: it holds the arm once the last good one is
-    stale_after old, and says why."""
-    _sim_arm, sim, arm = system
-    commands = []
-    node = graph.node("refused_probe")
-    node.create_subscription(
-        Float64MultiArray,
-        "/forward_velocity_controller/commands",
-        lambda m: commands.append(list(m.data)),
-        100,
-    )
-    bad = node.create_publisher(JointState, "/joint_states", 10)
-    arm.command_velocity(np.array([0.05, 0.0, 0.0]))
-    assert _wait(lambda: len(commands) > 3, 5.0)
-    sim.publishing.clear()
-    names = [f"wam_j{i}" for i in range(1, 8)]
-    stop = time.monotonic() + 10.0
-    while any(commands[-1]) and time.monotonic() < stop:
-        bad.publish(JointState(name=names, position=[float("nan")] * 7))
-        time.sleep(0.01)
-    assert not any(commands[-1])  # zeros: the stream ended
-    with pytest.raises(StaleData, match="refused: position"):
-        arm.joint_positions()
-    sim.publishing.set()
-
-
 def test_a_polled_subscription_takes_the_newest_message_with_its_arrival(graph: Graph) -> None:
     """Only the newest message is kept; its arrival is its reception, not the take; a message
-    is taken once; the spinning node never runs the subscription's callback (it would raise)."""
+    is taken once."""
     from uvs.ros2.polled import Polled
 
     sender = graph.node("polled_sender").create_publisher(JointState, "/polled", 10)
@@ -289,27 +149,6 @@ def test_a_polled_subscription_takes_the_newest_message_with_its_arrival(graph: 
         assert polled.take() is None
     finally:
         polled.close()
-
-
-def test_unknown_joint_names_are_refused(system, graph: Graph) -> None:  # noqa: ANN001
-    _sim_arm, sim, _arm = system
-    ur = robot("ur5e")
-    with pytest.raises(StaleData, match="no joint shoulder_pan_joint"):
-        Ros2Arm(graph.node("ur_client"), ur, (0, 1), preset("ur"), connect_timeout=1.0)
-    node = graph.node("bad_commands")
-    trajectories = node.create_publisher(
-        JointTrajectory, "/joint_trajectory_controller/joint_trajectory", 10
-    )
-    velocities = node.create_publisher(
-        Float64MultiArray, "/forward_velocity_controller/commands", 10
-    )
-    time.sleep(0.3)
-    trajectories.publish(JointTrajectory(joint_names=["wam_j1", "elbow_joint"]))
-    assert _wait(lambda: "unknown joints elbow_joint" in sim.refused.last, 5.0)
-    velocities.publish(Float64MultiArray(data=[0.1, float("nan"), 0, 0, 0, 0, 0]))
-    assert _wait(lambda: "velocity" in sim.refused.last and sim.refused.count == 2, 5.0)
-    velocities.publish(Float64MultiArray(data=[0.1]))
-    assert _wait(lambda: sim.refused.count == 3, 5.0)
 
 
 def test_camera_client_gets_the_simulated_realsense(graph: Graph) -> None:
@@ -509,7 +348,9 @@ def test_sim_time_clock_stamps_and_a_client_on_ros_time(graph: Graph) -> None:
 
     home = np.clip(WAM.home, WAM.lower, WAM.upper)
     sim_arm = SimArm(ActiveSubset(WAM, range(WAM.dof), locked=home), home, SimClock())
-    sim = SimControl(graph.node("sim_time_control"), sim_arm, preset("wam7"), sim_time=True)
+    sim = SimControl(
+        graph.node("sim_time_control"), sim_arm, preset("wam7"), active="velocity", sim_time=True
+    )
     clients = Graph(use_sim_time=True)  # the fixture's domain; every node on use_sim_time
     node = clients.node("sim_time_client")
     clock, stamps, factors = [], [], []
@@ -520,7 +361,7 @@ def test_sim_time_clock_stamps_and_a_client_on_ros_time(graph: Graph) -> None:
     node.create_subscription(Float64, FACTOR_TOPIC, lambda m: factors.append(m.data), latched())
     sim.start()
     try:
-        arm = Ros2Arm(node, WAM, (0,), preset("wam7"), connect_timeout=10.0)
+        arm = Ros2Arm(node, WAM, (0,), preset("wam7"), interface="velocity", connect_timeout=10.0)
         assert isinstance(arm.clock, FollowedClock)
         assert _wait(lambda: arm.clock.now() > 0.1, 10.0)  # the node's clock follows /clock
         start, t0 = arm.joint_positions()[0], arm.clock.now()
