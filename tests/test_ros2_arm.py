@@ -344,3 +344,31 @@ def test_the_labs_names_a_tf_prefix_a_namespace_and_a_remap(graph: Graph) -> Non
                 arm.close()
         finally:
             sim.close()
+
+
+def test_unknown_joint_names_are_refused(graph: Graph) -> None:
+    """A client for joints the lab does not have says which; commands the controllers cannot
+    take are refused by them (counted), not followed."""
+    from std_msgs.msg import Float64MultiArray
+    from trajectory_msgs.msg import JointTrajectory
+
+    sim, _trace = _simulated(graph, "trajectory", "unknown_sim")
+    try:
+        with pytest.raises(StaleData, match="no joint shoulder_pan_joint"):
+            Ros2Arm(
+                graph.node("ur_client"), robot("ur5e"), (0, 1), preset("ur"), connect_timeout=1.0
+            )
+        node = graph.node("bad_commands")
+        trajectories = node.create_publisher(
+            JointTrajectory, "/joint_trajectory_controller/joint_trajectory", 10
+        )
+        velocities = node.create_publisher(
+            Float64MultiArray, "/forward_velocity_controller/commands", 10
+        )
+        time.sleep(0.3)
+        trajectories.publish(JointTrajectory(joint_names=["wam_j1", "elbow_joint"]))
+        assert _wait(lambda: "unknown joints elbow_joint" in sim.refused.last, 5.0)
+        velocities.publish(Float64MultiArray(data=[0.1, float("nan"), 0, 0, 0, 0, 0]))
+        assert _wait(lambda: sim.ignored == 1, 5.0)  # the inactive controller takes nothing
+    finally:
+        sim.close()
