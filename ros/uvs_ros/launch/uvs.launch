@@ -10,7 +10,9 @@
 
   An empty wam_launch or camera_launch starts nothing (that driver already runs, e.g. on the
   WAM's own PC); "args" passes more uvs ros servo flags (the GUI, an output folder). The Python
-  that runs uvs_servo (python3 on PATH) must have uvs installed.
+  that runs uvs_servo (python3 on PATH) must have uvs installed:
+  pip install 'uvs-servo[headless]' (or 'uvs-servo[gui]' for the window; "uvs" on PyPI is another
+  project).
 -->
 <launch>
   <arg name="wam_launch" default="" doc="the lab's wam_node launch file (empty: already running)"/>
