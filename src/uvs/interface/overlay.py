@@ -227,8 +227,9 @@ def caption(
     None: not planned yet, so no step either), else the latest exploratory motion (``explore``)."""
     if result is not None:
         error = result.final_image_error
-        at = f"at step {result.steps}" + (f", {error:.2f} px" if np.isfinite(error) else "")
-        return f"reached {at}" if result.success else f"ended {at}: {result.reason}"
+        at = f" at step {result.steps}" if result.steps else ""
+        at += f", {error:.2f} px" if np.isfinite(error) else ""
+        return f"reached{at}" if result.success else f"ended{at}: {result.reason}"
     if record is not None:
         return {
             "waypoint": f"waypoint {record.waypoint_index}/{waypoints - 1}",
