@@ -151,7 +151,7 @@ def test_flags_and_set_reach_the_run(tmp_path: Path) -> None:
     (run,) = out.iterdir()
     config = json.loads((run / "summary.json").read_text())["config"]
     assert config["jacobian"]["delta"] == 0.1 and config["servo"]["waypoints"] == 9
-    assert config["seed"] == 2 and config["cameras"]["count"] is None  # geometric: 2 cameras
+    assert config["seed"] == 2 and config["cameras"]["count"] == 2  # geometric: 2 cameras
 
 
 def test_wam4_config_runs_on_the_geometric_world(tmp_path: Path) -> None:
