@@ -12,7 +12,8 @@ Simulated time, as Gazebo serves it: with ``sim_time`` the node publishes ``/clo
 as Gazebo's ``pub_clock_frequency``), and its joint_states and pose carry the simulated instants
 (the graph's ``/use_sim_time`` is set by whoever starts it: :func:`uvs.ros.launch.use_sim_time`),
 so clients on ROS time see the arm move as a real one, whatever the simulation's pace. Without it
-the stamps are the simulated instants on the wall clock (behind it when the simulation lags). The
+the stamps are wall-clock times, as a real node's: now, less how long ago (in simulated time) the
+instant shown was (a frame rendered after its instant is stamped when it was taken). The
 real-time factor (simulated seconds per wall second over the last 5 s) goes out on
 :data:`FACTOR_TOPIC` (std_msgs/Float64) every second and to the log every 5 s.
 """
@@ -92,9 +93,6 @@ class SimWamNode:
         msgs, srvs = load("wam_msgs"), load("wam_srvs")
         self._rospy, self._empty = rospy, EmptyResponse
         self._joint_state = JointState(name=[f"wam_j{i + 1}" for i in range(self.robot.dof)])
-        # stamps are the simulated instants on the ROS clock: /clock's time (the simulated time)
-        # with sim time, else the wall clock's when the node started (behind it when it lags)
-        self._epoch = 0.0 if self.sim_time else time.time() - self.clock.now()
         self._clock_msg, self._clock_due = Clock(), -np.inf
         self.pub_clock = rospy.Publisher("/clock", Clock, queue_size=1) if self.sim_time else None
         factor = rospy.Publisher(FACTOR_TOPIC, Float64, queue_size=1, latch=True)
@@ -212,7 +210,9 @@ class SimWamNode:
 
     def ros_time(self, instant: float) -> float:
         """The ROS time (s) of the simulated ``instant``: what its messages are stamped."""
-        return self._epoch + instant
+        if self.sim_time:
+            return instant
+        return time.time() - (self.clock.now() - instant)
 
     def _publish(self) -> None:
         q, qdot = self.arm.joint_positions(), self.arm.joint_velocities()
