@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -23,20 +24,25 @@ from uvs.runs.config import RunConfig
 WAIT = 600.0  # s for the demo to reach its first steps (MuJoCo rendering beside busy processes)
 
 
-def demo(out: Path, stdout: Path) -> subprocess.Popen:
+def start(argv: list[str], stdout: Path) -> subprocess.Popen:
+    """``uvs argv``, its stdout to a file (read while it runs), its stderr piped."""
     with stdout.open("w") as file:  # the child keeps its own copy
         return subprocess.Popen(
-            [sys.executable, "-m", "uvs.cli.main", "demo", "--headless", "--out", str(out)],
+            [sys.executable, "-m", "uvs.cli.main", *argv],
             stdout=file,
             stderr=subprocess.PIPE,
             text=True,
         )
 
 
+def demo(out: Path, stdout: Path) -> subprocess.Popen:
+    return start(["demo", "--headless", "--out", str(out)], stdout)
+
+
 def wait_for(what: str, found, process: subprocess.Popen, poll: float = 0.2) -> None:  # noqa: ANN001
     end = time.monotonic() + WAIT
     while not found():
-        assert process.poll() is None, f"the demo exited ({process.returncode}) before {what}"
+        assert process.poll() is None, f"uvs exited ({process.returncode}) before {what}"
         assert time.monotonic() < end, f"no {what} after {WAIT:g} s"
         time.sleep(poll)
 
@@ -84,6 +90,26 @@ def test_a_signal_ends_the_demo_as_stopped_and_keeps_its_run(tmp_path: Path, sig
     stdout = (tmp_path / "stdout.txt").read_text()
     assert NOTICE.decode() in stdout
     assert f"stopped: {INTERRUPTED} in {summary['steps']} steps" in stdout
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(shutil.which("rosmaster") is None, reason="no ROS 1 (rosmaster)")
+def test_sigterm_ends_ros_up_after_its_uvs_node_recorded_the_run(tmp_path: Path) -> None:
+    """``uvs ros up`` interrupts its UVS node first, which records its run as the demo does."""
+    out = tmp_path / "runs"
+    argv = ["ros", "up", "--port", "0", "--ros-home", str(tmp_path / "home"), "--out", str(out)]
+    process = start(argv, tmp_path / "stdout.txt")
+    folder = first_steps(out, process)
+    process.send_signal(signal.SIGTERM)
+    err = ended(process)
+    assert process.returncode == 130
+    assert err == ["uvs ros up: interrupted: the UVS node stopped the arm and recorded its run "
+                   "(its folder above)"]  # fmt: skip
+    summary = json.loads((folder / "summary.json").read_text())
+    assert summary["outcome"] == "stopped" and summary["reason"].endswith(f": {INTERRUPTED}")
+    assert decoded_frames(folder / "run.mp4") > 0
+    stdout = (tmp_path / "stdout.txt").read_text()
+    assert f"uvs ros servo: interrupted (SIGINT): the arm stopped, the run is in {folder}" in stdout
 
 
 def test_a_second_interrupt_exits_at_once(tmp_path: Path) -> None:
