@@ -12,13 +12,18 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
-from builtin_interfaces.msg import Duration
-from conftest import require
+from conftest import missing_dependency, require
 from cpu_load import cpu_hogs
-from sensor_msgs.msg import Image, JointState
-from std_msgs.msg import Bool, Float64MultiArray
+
+try:
+    from builtin_interfaces.msg import Duration
+    from sensor_msgs.msg import Image, JointState
+    from std_msgs.msg import Bool, Float64MultiArray
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+except ImportError as exc:  # pragma: no cover - depends on the machine
+    missing_dependency(f"ROS 2 wheels ({exc}); pip install 'uvs-servo[ros2]'")
+
 from test_ros2 import WAM, _wait
-from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from uvs.clock import SimClock
 from uvs.robots import ActiveSubset, robot
@@ -321,7 +326,7 @@ def test_the_mujoco_lab_tracks_a_trajectory_in_its_time_and_its_camera_unplugs(
     (t0,) = follows
     assert _wait(lambda: clock.now() > t0 + 1.5, 30.0)
     mid = system.world.arm.configuration_at(t0 + 0.5)  # the stepping view keeps the history
-    np.testing.assert_allclose(mid, (q0 + goal) / 2, atol=0.02)
+    np.testing.assert_allclose(mid, (q0 + goal) / 2, atol=3e-3)  # 0.3 mrad seen
     np.testing.assert_allclose(arm.joint_positions(), goal, atol=3e-3)
     publisher(graph, Bool, CAMERA_SWITCH_TOPIC).publish(Bool(data=False))
     assert _wait(lambda: not system.control.camera_on.is_set(), 10.0)
