@@ -14,11 +14,11 @@ from conftest import require
 
 from uvs.control.records import ExploreRecord, Outcome, ServoResult, StepLog, StepRecord
 from uvs.control.servo import Servo, ServoConfig
+from uvs.interface.captions import caption
 from uvs.interface.overlay import (
     BANNER_COLOR,
     CAPTION_HEIGHT,
     OverlayView,
-    caption,
     draw_overlay,
     status_lines,
     view_from,

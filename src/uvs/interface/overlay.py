@@ -1,5 +1,5 @@
 """Overlays on the live image: tracked region, target, depth-coloured waypoints, errors, warnings,
-and a caption band saying what the run is doing (from the servo's records: :func:`caption`).
+and a caption band saying what the run is doing (:func:`uvs.interface.captions.caption`).
 
 Pure drawing with OpenCV on an RGB ``uint8`` copy of the frame; nothing here opens a window.
 Waypoints follow the seed's Figure 3.1: lighter is nearer (shallower), with a legend in metres.
@@ -13,8 +13,9 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from uvs.control.records import ExploreRecord, ServoResult, StepRecord
+from uvs.control.records import ServoResult, StepRecord
 from uvs.features.layout import FeatureLayout
+from uvs.interface.captions import caption
 from uvs.interface.colormap import depth_colors
 from uvs.protocols import TrackState
 
@@ -214,37 +215,6 @@ def fit_text(text: str, width: int, scale: float = 0.5) -> str:
     while text and cv2.getTextSize(text + "...", _FONT, scale, 1)[0][0] > width:
         text = text[:-1]
     return text + "..."
-
-
-def caption(
-    record: StepRecord | None,
-    waypoints: int | None,
-    result: ServoResult | None = None,
-    explore: ExploreRecord | None = None,
-) -> str:
-    """What the run is doing, from the latest records the servo handed out: how it ended
-    (``result``), else the latest step (``record``) on a path of ``waypoints`` (start included;
-    None: not planned yet, so no step either), else the latest exploratory motion (``explore``)."""
-    if result is not None:
-        error = result.final_image_error
-        at = f" at step {result.steps}" if result.steps else ""
-        at += f", {error:.2f} px" if np.isfinite(error) else ""
-        return f"reached{at}" if result.success else f"ended{at}: {result.reason}"
-    if record is not None:
-        return {
-            "waypoint": f"waypoint {record.waypoint_index}/{waypoints - 1}",
-            "convergence": "converging on the goal",
-            "waiting": "waiting for the target (the arm holds)",
-            "resumed": "the target is back: servoing on",
-        }.get(record.phase, record.phase)
-    if waypoints is not None:
-        return f"servoing: {waypoints - 1} waypoints planned"
-    if explore is None:
-        return "starting"
-    count = f"({explore.motion}/{explore.motions})"
-    if explore.offset == 0:
-        return f"exploring {explore.joint}: back to the start {count}"
-    return f"exploring {explore.joint} {explore.offset:+.2f} rad {count}"
 
 
 def tracker_warnings(state: TrackState | None) -> tuple[str, ...]:

@@ -12,8 +12,9 @@ from PIL import Image
 
 from uvs.control.records import ExploreRecord, ServoResult, StepRecord
 from uvs.features.layout import FeatureLayout
+from uvs.interface.captions import caption
 from uvs.interface.media import VideoWriter
-from uvs.interface.overlay import OverlayView, caption, draw_overlay, view_from
+from uvs.interface.overlay import OverlayView, draw_overlay, view_from
 from uvs.protocols import Frame, TrackState
 
 END_HOLD = 1.0  # s: the video holds its last frame this long, captioned with how the run ended
