@@ -71,20 +71,26 @@ def pytest_make_collect_report(collector: pytest.Collector) -> pytest.CollectRep
 
 
 # ROS 1 (Debian) and ROS 2 (PyPI wheels) share message package names (std_msgs, sensor_msgs...):
-# a process speaks one ROS. In a session that collects more than it, tests/test_ros2.py runs in a
-# pytest process of its own (tests/test_ros2_process.py); asked for alone, it runs here.
-ROS2_TESTS = "test_ros2.py"
+# a process speaks one ROS. In a session that collects more than them, the ROS 2 test files
+# (tests/test_ros2*.py) run in a pytest process of their own (tests/test_ros2_process.py); asked
+# for alone, they run here.
+ROS2_PROCESS = "test_ros2_process.py"
+
+
+def is_ros2_test(name: str) -> bool:
+    """Whether the test file ``name`` speaks ROS 2."""
+    return name.startswith("test_ros2") and name.endswith(".py") and name != ROS2_PROCESS
 
 
 def ros2_alone(config: pytest.Config) -> bool:
-    """Whether the session asks for tests/test_ros2.py and nothing else."""
+    """Whether the session asks for ROS 2 test files and nothing else."""
     return bool(config.args) and all(
-        Path(arg.split("::")[0]).name == ROS2_TESTS for arg in config.args
+        is_ros2_test(Path(arg.split("::")[0]).name) for arg in config.args
     )
 
 
 def pytest_ignore_collect(collection_path: Path, config: pytest.Config) -> bool | None:
-    if collection_path.name == ROS2_TESTS and not ros2_alone(config):
+    if is_ros2_test(collection_path.name) and not ros2_alone(config):
         return True
     return None
 
@@ -98,7 +104,7 @@ ROS1_FILES = "test_ros"
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     for item in items:
         name = item.path.name
-        serial = name.startswith(ROS1_FILES) and name not in (ROS2_TESTS, "test_ros2_process.py")
+        serial = name.startswith(ROS1_FILES) and not (is_ros2_test(name) or name == ROS2_PROCESS)
         item.add_marker(pytest.mark.xdist_group("ros1" if serial else name))
 
 

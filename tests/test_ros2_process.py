@@ -1,5 +1,6 @@
-"""tests/test_ros2.py in a pytest process of its own (see ``ROS2_TESTS`` in conftest.py): ROS 1
-and ROS 2 share message package names, and this session may have spoken ROS 1 already."""
+"""The ROS 2 test files (tests/test_ros2*.py) in a pytest process of their own (see
+``is_ros2_test`` in conftest.py): ROS 1 and ROS 2 share message package names, and this session
+may have spoken ROS 1 already."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from conftest import is_ros2_test
 
 HERE = Path(__file__).resolve().parent
 
@@ -18,7 +20,7 @@ def test_the_ros2_tests_pass_in_their_own_process(request: pytest.FixtureRequest
     if marks:
         command += ["-m", marks]
     result = subprocess.run(
-        [*command, str(HERE / "test_ros2.py")],
+        [*command, *(str(p) for p in sorted(HERE.glob("test_ros2*.py")) if is_ros2_test(p.name))],
         cwd=HERE.parent,
         capture_output=True,
         text=True,
