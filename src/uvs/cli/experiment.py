@@ -38,7 +38,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         formatter_class=HelpFormatter,
     )
     parser.add_argument("name", choices=(*EXPERIMENTS, GRID), help="the experiment, or a grid")
-    parser.add_argument("--config", type=Path, help="grid: the grid file (TOML)")
+    parser.add_argument(
+        "--config",
+        type=Path,
+        help="grid: the grid file (TOML) or a shipped grid's name (uvs config list)",
+    )
     parser.add_argument(
         "--episodes",
         type=Number(int, 1, MAX_EPISODES),
