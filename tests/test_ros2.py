@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import missing_dependency, require
+from cpu_load import cpu_hogs
 
 try:
     import rclpy  # noqa: F401
@@ -24,6 +25,8 @@ except ImportError as exc:  # pragma: no cover - depends on the machine
     missing_dependency(f"ROS 2 wheels ({exc}); pip install 'uvs-servo[ros2]'")
 
 from uvs.clock import SimClock
+from uvs.geometry import Intrinsics
+from uvs.protocols import Frame, TrackState
 from uvs.robots import ActiveSubset, robot
 from uvs.ros2 import inputs
 from uvs.ros2.arm import Ros2Arm, StaleData
@@ -188,48 +191,127 @@ def test_camera_client_gets_the_simulated_realsense(graph: Graph) -> None:
     assert np.median(np.abs(got.depth[valid] - z) / (0.001 * z**2 + 0.001)) < 2.0
 
 
-def test_a_listener_slower_than_the_camera_gets_newer_frames(graph: Graph) -> None:
-    """A listener five times slower than the frames gets them in order with gaps (the older ones
-    dropped) and never more than the subscription's backlog behind the newest sent."""
-    from uvs.geometry import Intrinsics
-    from uvs.protocols import Frame
-    from uvs.ros2.camera import CameraPublisher, Ros2Camera
+class _Numbered:
+    """Frames numbered n (in two pixels) and a tracker whose point on frame n is (n % 60,
+    n // 60), taking ``seconds`` per frame; it notes each n it sees."""
 
     intrinsics = Intrinsics(100.0, 100.0, 31.5, 23.5, 64, 48)
-    publisher = CameraPublisher(graph.node("slow_camera"), "/slow")
-    sent, pumping = [0], threading.Event()
-    pumping.set()
 
-    def pump() -> None:  # numbered frames at 30 Hz
-        while pumping.is_set():
-            n = sent[0] = sent[0] + 1
-            publisher.publish(Frame(np.full((48, 64, 3), n % 256, np.uint8), None, 0.0, intrinsics))
-            time.sleep(1 / 30)
+    def __init__(self, seconds: float = 0.0):
+        self.seconds, self.seen = seconds, []
 
-    seen, behind = [], []
+    def frame(self, n: int) -> Frame:
+        rgb = np.zeros((48, 64, 3), np.uint8)
+        rgb[0, 0, :2] = n % 256, n // 256
+        return Frame(rgb, None, 0.0, self.intrinsics)
 
-    def slow(frame: Frame) -> None:
-        seen.append(int(frame.rgb[0, 0, 0]))
-        behind.append((sent[0] - seen[-1]) % 256)
-        time.sleep(0.15)
+    @staticmethod
+    def number(rgb: np.ndarray) -> int:
+        return int(rgb[0, 0, 0]) + 256 * int(rgb[0, 0, 1])
 
-    thread = threading.Thread(target=pump, daemon=True)
-    thread.start()
-    camera = None
-    try:
-        camera = Ros2Camera(graph.node("slow_uvs"), "/slow", depth=False, timeout=10.0)
-        camera.listeners.append(slow)
-        assert _wait(lambda: len(seen) >= 20, 60.0), f"{len(seen)} frames in 60 s"
-    finally:
-        pumping.clear()
-        thread.join()
-        if camera is not None:
-            camera.close()
-    steps = np.diff(seen) % 256
-    assert np.all(steps > 0) and steps.max() > 1  # in order, older frames dropped
-    # how many frames were sent after the one the listener gets: about 0.25 s of frames (the
-    # backlog), not the 2 s a publisher keeps; bounded at 0.6 s of frames for a loaded machine
-    assert np.median(behind[5:]) <= 18, behind
+    def initialize(self, frame: Frame, region: np.ndarray) -> None:
+        pass
+
+    reinitialize = initialize
+
+    def update(self, frame: Frame) -> TrackState:
+        time.sleep(self.seconds)
+        n = self.number(frame.rgb)
+        self.seen.append(n)
+        point = np.array([[n % 60, n // 60]], float)
+        return TrackState(point, point[0], True, 1.0)
+
+
+def _pump(publisher, numbered: _Numbered, stamps: dict, running: threading.Event) -> None:  # noqa: ANN001
+    """Numbered frames at 30 Hz while ``running``; ``stamps[n]`` is frame n's stamp."""
+    n = 0
+    while running.is_set():
+        n += 1
+        stamps[n] = publisher.publish(numbered.frame(n))
+        time.sleep(1 / 30)
+
+
+def test_a_best_effort_camera_is_tracked_in_order_and_measured_after_the_call(graph: Graph) -> None:
+    """A best-effort publisher (SENSOR_DATA, as realsense2_camera may be) is heard; with two busy
+    processes beside it, a tracker slower than the camera takes the frames in order, every
+    measurement comes from a frame stamped after it was asked for, and the report's counts add
+    up."""
+    from uvs.features.live import LiveFeatures
+    from uvs.ros2.camera import CameraPublisher, Ros2Camera
+
+    publisher = CameraPublisher(
+        graph.node("best_effort_camera"), "/best", reliability="best_effort"
+    )
+    numbered, stamps, running = _Numbered(0.05), {}, threading.Event()
+    running.set()
+    thread = threading.Thread(target=_pump, args=(publisher, numbered, stamps, running))
+    camera = features = None
+    measured = []
+    with cpu_hogs():
+        thread.start()
+        try:
+            camera = Ros2Camera(graph.node("best_effort_uvs"), "/best", depth=False, timeout=10.0)
+            features = LiveFeatures(camera, numbered, depth=False)
+            features.start(np.array([1.0, 1.0]))
+            for _ in range(20):
+                called = camera.now()
+                u, v = features.measure()
+                measured.append((called, stamps[int(u + 60 * v)]))
+                time.sleep(0.05)
+        finally:
+            running.clear()
+            thread.join()
+            if features is not None:
+                features.close()
+            if camera is not None:
+                camera.close()
+    assert all(stamp > called for called, stamp in measured), measured
+    assert np.all(np.diff(numbered.seen) > 0)  # in order
+    report = features.report()
+    received, tracked = report["frames_received"], report["frames_tracked"]
+    assert tracked == len(numbered.seen) - 1  # the first: the one the tracker started on
+    assert received >= tracked + report["frames_skipped"]  # and those queued at the close
+    assert 0 < report["lag_median"] <= report["lag_max"]
+
+
+def test_a_dead_camera_is_stale_within_the_limit_and_a_period_of_its_last_stamp(
+    graph: Graph,
+) -> None:
+    """Frames stop: with two busy processes beside it, a measurement every 0.1 s (the control
+    period) raises StaleFrames between ``stale_after`` and ``stale_after`` + one period after
+    the last frame's stamp, on the node's clock."""
+    from uvs.features.live import LiveFeatures, StaleFrames
+    from uvs.ros2.camera import CameraPublisher, Ros2Camera
+
+    period = 0.1
+    publisher = CameraPublisher(graph.node("dying_camera"), "/dying")
+    numbered, stamps, running = _Numbered(), {}, threading.Event()
+    running.set()
+    thread = threading.Thread(target=_pump, args=(publisher, numbered, stamps, running))
+    camera = features = None
+    with cpu_hogs():
+        thread.start()
+        try:
+            camera = Ros2Camera(graph.node("dying_uvs"), "/dying", depth=False, timeout=10.0)
+            features = LiveFeatures(camera, numbered, depth=False)
+            features.start(np.array([1.0, 1.0]))
+            features.measure()
+            running.clear()  # the camera dies
+            thread.join()
+            with pytest.raises(StaleFrames, match="limit 0.5 s") as stale:
+                while True:
+                    features.measure()
+                    time.sleep(period)
+            failed = camera.now()
+        finally:
+            running.clear()
+            thread.join()
+            if features is not None:
+                features.close()
+            if camera is not None:
+                camera.close()
+    last = stamps[max(stamps)]
+    assert camera.stale_after <= failed - last <= camera.stale_after + period, str(stale.value)
 
 
 @pytest.mark.slow
