@@ -180,3 +180,14 @@ def test_the_ros1_package_names_the_pypi_project() -> None:
     for name in ("package.xml", "launch/uvs.launch"):
         text = (ROOT / "ros" / "uvs_ros" / name).read_text()
         assert "uvs-servo" in text and not re.search(r"pip install '?uvs\b(?!-)", text), name
+
+
+def test_the_docs_name_shipped_examples_and_existing_benchmarks() -> None:
+    readme = (ROOT / "README.md").read_text()
+    named = set(re.findall(r"--config ([A-Za-z0-9_]+)\b(?!\.toml)", readme))
+    assert {"wam_3dof", "wam_3dof_ros", "grid_alpha_solver"} <= named
+    assert named - {"my_run", "NAME"} <= set(examples.names())
+    assert "docs/benchmarks.md" in readme and "examples/" not in readme.replace("uvs/examples/", "")
+    benchmarks = (ROOT / "docs" / "benchmarks.md").read_text()
+    scripts = set(re.findall(r"bench/(\w+\.py)", benchmarks))
+    assert scripts and all((ROOT / "bench" / s).is_file() for s in scripts)
