@@ -130,6 +130,7 @@ NO_HIGHGUI = "import cv2\ncv2.getBuildInformation = lambda: 'GUI: NONE'"
     [
         (["demo", "--headless"], HIDE.format(name="mujoco"), "sim"),
         (["sim", "--frames", "1"], HIDE.format(name="mujoco"), "sim"),
+        (["sim", "--frames", "1"], HIDE.format(name="cv2"), "headless"),
         (
             ["experiment", "model", "--world", "mujoco", "--episodes", "1"],
             HIDE.format(name="mujoco"),
@@ -143,7 +144,15 @@ NO_HIGHGUI = "import cv2\ncv2.getBuildInformation = lambda: 'GUI: NONE'"
         (["ros2", "servo"], HIDE.format(name="rclpy"), "ros2"),
         (["demo", "--gui"], NO_HIGHGUI, "gui"),
     ],
-    ids=["demo-mujoco", "sim-mujoco", "experiment-mujoco", "experiment-ray", "ros2-rclpy", "gui"],
+    ids=[
+        "demo-mujoco",
+        "sim-mujoco",
+        "sim-cv2",
+        "experiment-mujoco",
+        "experiment-ray",
+        "ros2-rclpy",
+        "gui",
+    ],
 )
 def test_a_missing_extra_is_one_line_naming_its_install(
     tmp_path: Path, argv: list[str], shim: str, extra: str

@@ -30,13 +30,14 @@ COMMANDS = {
     "dynamics": ("uvs.cli.dynamics", "data-driven inverse dynamics of the WAM"),
     "config": ("uvs.cli.config", "the effective run configuration (what --config reads)"),
 }
-# an optional module -> the extra that installs it
+# an optional module -> the extras that install it (the first one named first)
 EXTRAS = {
-    "mujoco": "sim",
-    "torch": "dynamics",
-    "ray": "scale",
-    "rclpy": "ros2",
-    "pyrealsense2": "realsense",
+    "cv2": ("headless", "gui"),
+    "mujoco": ("sim",),
+    "torch": ("dynamics",),
+    "ray": ("scale",),
+    "rclpy": ("ros2",),
+    "pyrealsense2": ("realsense",),
 }
 LEVELS = {"debug": logging.DEBUG, "quiet": logging.ERROR}  # default: warnings
 
@@ -100,6 +101,9 @@ def use_log_level(name: str | None) -> None:
 
 def exit_status(exc: Exception) -> int | None:
     """Print an expected error on one line and return its exit status; None for anything else."""
+    missing = missing_extra(exc)  # first: the imports below need OpenCV
+    if missing is not None:
+        return missing
     from uvs.errors import ConfigError, ParameterError
     from uvs.interface.gui import QuitRequested
     from uvs.ros.env import RosUnavailable
@@ -114,7 +118,7 @@ def exit_status(exc: Exception) -> int | None:
         if isinstance(exc, classes):
             print(f"uvs: {prefix}{exc}", file=sys.stderr)
             return status
-    return missing_extra(exc)
+    return None
 
 
 def missing_extra(exc: Exception) -> int | None:
@@ -122,7 +126,8 @@ def missing_extra(exc: Exception) -> int | None:
     module = (getattr(exc, "name", None) or "").partition(".")[0]
     if not isinstance(exc, ModuleNotFoundError) or module not in EXTRAS:
         return None
-    install = f"pip install 'uvs-servo[{EXTRAS[module]}]'"
+    install = " (or ".join(f"pip install 'uvs-servo[{extra}]'" for extra in EXTRAS[module])
+    install += ")" * (len(EXTRAS[module]) - 1)
     print(f"uvs: this needs {module}, which is not installed: {install}", file=sys.stderr)
     return 2
 
