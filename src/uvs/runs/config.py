@@ -24,6 +24,7 @@ from uvs.control.jacobian import JacobianConfig
 from uvs.control.servo import ServoConfig
 from uvs.errors import ConfigError, ParameterError, validated
 from uvs.robots import ROBOTS, robot
+from uvs.runs import examples
 from uvs.safety.config import SafetyConfig
 from uvs.sim.scenes import SCENES, ServoScene, scene
 from uvs.tracking import DEFAULT_TRACKER, TRACKERS
@@ -330,14 +331,13 @@ def merge(base: Mapping[str, Any], overrides: Mapping[str, Any]) -> dict[str, An
 
 
 def read_toml(path: Path) -> dict[str, Any]:
-    """The TOML file as a dict (ConfigError when it is not a readable UTF-8 TOML file)."""
-    path = Path(path)
+    """The TOML file at ``path``, or the shipped example of that name (:func:`examples.find`), as
+    a dict (ConfigError when it is not a readable UTF-8 TOML file)."""
+    path = examples.find(path)
 
     def problem(why: str) -> ConfigError:
         return ConfigError([f"config={str(path)!r} is invalid: {why}"])
 
-    if not path.exists():
-        raise problem("no such file")
     if not path.is_file():
         raise problem("not a file")
     if path.stat().st_size > MAX_CONFIG_BYTES:
