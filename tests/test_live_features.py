@@ -258,3 +258,72 @@ def test_close_leaves_the_camera_and_ends_the_thread(started) -> None:  # noqa: 
     features.close()
     assert camera.listeners == []
     assert not features._thread.is_alive()
+
+
+def test_peak_motion_is_the_largest_step_between_tracked_frames(started) -> None:  # noqa: ANN001
+    camera, _tracker, features = started()
+    for n in (1, 2, 5, 6):  # point (n, n): steps of 1, 3 and 1 px in u and in v
+        camera.time = n * 0.01
+        camera.push(n, n * 0.01)
+    assert _until(lambda: features.report()["frames_tracked"] == 4)
+    assert features.peak_motion() == pytest.approx(3 * np.sqrt(2))
+    assert features.peak_motion() == 0.0  # since the last call
+
+
+# pacing
+
+
+def test_the_governor_slows_a_motion_to_half_the_trackers_reach() -> None:
+    """A joint whose motion at speed s moves the target 120 s px per frame: its first motion
+    goes at ``first`` (12 px/frame, over an 8 px reach), every later one at 4 px/frame; a joint
+    that barely moves the target speeds up at most twofold per motion, up to ``highest``."""
+    from uvs.features.pace import Governor
+
+    governor = Governor(reach=8.0, first=0.1, highest=0.8)
+    px = []
+    for _ in range(4):
+        speed = governor.speed((0,))
+        px.append(120.0 * speed)
+        governor.observe((0,), speed, px[-1])
+    assert px[0] == pytest.approx(12.0) and px[1:] == pytest.approx([4.0] * 3)
+    speeds = []
+    for _ in range(5):
+        speeds.append(governor.speed((2,)))
+        governor.observe((2,), speeds[-1], 0.1)
+    assert speeds == pytest.approx([0.1, 0.2, 0.4, 0.8, 0.8])
+    # joints 1 and 3 together: as slow as the slower alone, until they have moved together
+    assert governor.speed((2, 0)) == pytest.approx(0.1 / 3)
+
+
+def test_a_paced_arm_times_each_motion_by_what_the_tracker_saw_of_the_last() -> None:
+    from uvs.features.pace import Governor, PacedArm
+    from uvs.protocols import JointLimits
+
+    class Driver:
+        limits = JointLimits(np.full(2, -3.0), np.full(2, 3.0), np.array([2.0, 1.0]))
+
+        def __init__(self) -> None:
+            self.speed, self.q, self.moves, self.velocities = 0.5, np.zeros(2), [], []
+
+        def joint_positions(self) -> np.ndarray:
+            return self.q.copy()
+
+        def move_to(self, q: np.ndarray, blocking: bool = True) -> None:
+            self.moves.append(self.speed)
+            self.q = np.asarray(q, float)
+
+        def command_velocity(self, qdot: np.ndarray) -> None:
+            self.velocities.append(qdot)
+
+    peaks = iter([0.0, 16.0, 0.0, 0.0])  # before each motion: what the tracker saw since
+    driver = Driver()
+    arm = PacedArm(driver, Governor(reach=8.0, first=0.1), lambda: next(peaks))
+    arm.move_to(np.array([0.1, 0.0]))  # joint 1's first motion
+    arm.move_to(np.array([0.0, 0.0]))  # it made 16 px per frame at 0.1: a quarter of that
+    arm.move_to(np.array([0.0, 0.2]))  # joint 2's first motion
+    assert driver.moves == pytest.approx([0.1, 0.025, 0.1])
+    assert arm.limits is driver.limits  # the driver's, through the wrapper
+    # joint 1's second motion showed no motion (0.05 next), joint 2's neither (0.2): both
+    # together at 0.05 of their limits (0.1, 0.05 rad/s), the command scaled down to fit
+    arm.command_velocity(np.array([1.0, 0.05]))
+    np.testing.assert_allclose(driver.velocities[-1], [0.1, 0.005])

@@ -104,6 +104,7 @@ class LiveFeatures:
         self._state = threading.Condition()  # notified after every tracked frame
         self._stamp = -np.inf  # of the newest frame tracked
         self._latest: tuple[Frame, TrackState] | None = None
+        self._peak = 0.0  # most px the point moved between two tracked frames (peak_motion)
         self._lags: deque[float] = deque(maxlen=LAGS)
         self._warned, self._warned_count = -np.inf, 0
         self._stop = threading.Event()
@@ -182,6 +183,9 @@ class LiveFeatures:
                 latest = self.tracked.latest(0)
             lag = self.camera.now() - frame.stamp
             with self._state:
+                if latest[1].ok and self._latest[1].ok:
+                    step = float(np.linalg.norm(latest[1].center - self._latest[1].center))
+                    self._peak = max(self._peak, step)
                 self._stamp, self._latest = frame.stamp, latest
                 self.tracked_frames += 1
                 self._lags.append(lag)
@@ -216,6 +220,13 @@ class LiveFeatures:
             f"tracked within {self.camera.stale_after} s of its clock (or {self.timeout} s of "
             f"wall time): the tracker is {self.lag():.2f} s behind"
         )
+
+    def peak_motion(self) -> float:
+        """The most pixels the tracked point moved between two tracked frames since the last
+        call (what the tracker had to follow; :mod:`uvs.features.pace`)."""
+        with self._state:
+            peak, self._peak = self._peak, 0.0
+        return peak
 
     def lag(self) -> float:
         """How long ago (camera clock) the newest tracked frame was taken (s)."""
