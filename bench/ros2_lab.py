@@ -70,6 +70,8 @@ class Record:
     received: int | None = None
     stop_s: float | None = None
     stale_after: float | None = None
+    max_frame_gap_s: float | None = None  # between the lab's frames (its own drops)
+    load_average: float = 0.0  # the machine's 1-minute load at the run's end
     wall_s: float = 0.0
 
 
@@ -120,6 +122,10 @@ class Truth:
     def error(self, q: np.ndarray) -> float:
         """The true image error (px) of the pick's point at joint positions ``q``."""
         return float(self._layout.image_error(self._goal - self._truth.true_features(q)))
+
+    def max_frame_gap(self) -> float | None:
+        with self.lock:
+            return float(np.max(np.diff(self.frames))) if len(self.frames) > 1 else None
 
     def moving_since(self) -> float | None:
         with self.lock:
@@ -212,6 +218,8 @@ def one_run(args: argparse.Namespace, robot: str, load: int, kind: str, seed: in
             stop(sim)
         with truth.lock:
             record.true_final_px = truth.error(truth.states[-1][1])
+        if kind == "reach":
+            record.max_frame_gap_s = truth.max_frame_gap()
         if kind == "loss" and not record.reason:
             record.stop_s = truth.stop_time()
     folders = list((home / "runs").glob("*/summary.json"))
@@ -223,7 +231,7 @@ def one_run(args: argparse.Namespace, robot: str, load: int, kind: str, seed: in
         record.stale_after = summary["config"]["safety"]["stale_after"]
     elif not record.reason:
         record.reason = f"no run folder (servo.log: {tail(home / 'servo.log')})"
-    record.wall_s = time.monotonic() - started
+    record.wall_s, record.load_average = time.monotonic() - started, os.getloadavg()[0]
     return record
 
 
@@ -250,6 +258,7 @@ def row(records: list[Record]) -> list[str]:
         f"{sum(r.tracked for r in framed)}/{sum(r.received for r in framed)}" if framed else "-",
         f"{statistics.median(stops):.2f} / {max(stops):.2f}" if stops else "-",
         f"{sum(within)}/{len(losses)}" if losses else "-",
+        f"{statistics.median(r.load_average for r in records):.1f}",
     ]
     return cells
 
@@ -263,6 +272,7 @@ HEADER = [
     "frames tracked/recv",
     "stop s med/max",
     "stop in limit",
+    "load avg",
 ]
 
 
