@@ -172,7 +172,7 @@ class RosCamera:
         with self._lock:
             self._frame = frame
             self._lock.notify_all()
-        for listener in self.listeners:
+        for listener in tuple(self.listeners):  # one may leave meanwhile
             listener(frame)
 
     def _on_info(self, msg) -> None:  # noqa: ANN001

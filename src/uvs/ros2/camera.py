@@ -224,7 +224,7 @@ class Ros2Camera:
         with self._lock:
             self._frame = frame
             self._lock.notify_all()
-        for listener in self.listeners:
+        for listener in tuple(self.listeners):  # one may leave meanwhile
             listener(frame)
 
     def _take_info(self) -> None:
