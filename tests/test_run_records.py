@@ -91,11 +91,15 @@ def test_the_summary_says_what_ran_and_the_step_log_what_was_sent(tmp_path: Path
     after = datetime.now(UTC)
     written = json.loads((tmp_path / "summary.json").read_text())
     assert written["uvs_version"] == uvs.__version__ == summary["uvs_version"]
-    head = subprocess.run(
-        ["git", "rev-parse", "HEAD"], cwd=REPO, capture_output=True, text=True, timeout=10
+    log = subprocess.run(  # HEAD, and the commits before it (others may commit meanwhile)
+        ["git", "log", "-n", "50", "--format=%H"],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=10,
     )
-    if head.returncode == 0:  # run from the checkout
-        assert written["commit"] == head.stdout.strip()
+    if log.returncode == 0:  # run from the checkout
+        assert written["commit"] in log.stdout.split()
         assert isinstance(written["commit_dirty"], bool)
     started = datetime.fromisoformat(written["started_at"])
     assert started.utcoffset().total_seconds() == 0 and before <= started <= after

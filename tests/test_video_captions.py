@@ -204,7 +204,7 @@ def test_every_frame_of_a_mujoco_run_is_captioned_from_its_records(tmp_path: Pat
     assert final.caption == f"reached at step {result.steps}, {result.final_image_error:.2f} px"
     assert status_lines(final)[:2] == [
         f"step {result.steps}  reached",
-        f"image error {result.final_image_error:.1f} px",
+        f"image error {result.final_image_error:.2f} px",
     ]
     np.testing.assert_array_equal(final_image, draw_overlay(frame.rgb, final))
 

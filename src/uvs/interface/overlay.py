@@ -136,7 +136,8 @@ def status_lines(view: OverlayView) -> list[str]:
     if view.step is not None:
         lines.append(f"step {view.step}" + (f"  {view.phase}" if view.phase else ""))
     if view.image_error is not None:
-        lines.append(f"image error {view.image_error:.1f} px")
+        e = view.image_error  # sub-pixel digits where the success threshold is
+        lines.append(f"image error {e:.2f} px" if e < 10 else f"image error {e:.1f} px")
     if view.depth_error is not None:
         lines.append(f"depth error {view.depth_error * 1000:.1f} mm")
     return lines
