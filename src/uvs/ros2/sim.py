@@ -58,7 +58,6 @@ TASK_TOPIC = "/uvs_sim/task"
 FACTOR_TOPIC = "/uvs/sim/real_time_factor"
 CAMERA_SWITCH_TOPIC = "/uvs_sim/camera_enabled"
 ACTIVE = ("trajectory", "velocity")  # the position-side controller, or the velocity one
-RELIABILITY = ("reliable", "best_effort")
 
 
 def latched(depth: int = 1):  # noqa: ANN201 (rclpy QoSProfile)
@@ -70,32 +69,6 @@ def latched(depth: int = 1):  # noqa: ANN201 (rclpy QoSProfile)
         reliability=ReliabilityPolicy.RELIABLE,
         durability=DurabilityPolicy.TRANSIENT_LOCAL,
     )
-
-
-class _ImageQos:
-    """``node`` whose image publishers take ``qos`` (a camera driver's image QoS); everything
-    else is the node's."""
-
-    def __init__(self, node, qos):  # noqa: ANN001 (rclpy Node, QoSProfile)
-        self._node, self._qos = node, qos
-
-    def create_publisher(self, kind, topic: str, qos):  # noqa: ANN001, ANN201
-        from sensor_msgs.msg import Image
-
-        return self._node.create_publisher(kind, topic, self._qos if kind is Image else qos)
-
-    def __getattr__(self, name: str):  # noqa: ANN204
-        return getattr(self._node, name)
-
-
-def image_publisher(node, namespace: str, reliability: str) -> CameraPublisher:  # noqa: ANN001
-    """A :class:`CameraPublisher` whose images are ``reliability`` ("best_effort": the
-    ``SENSOR_DATA`` profile realsense2_camera offers, depth 5, volatile)."""
-    from rclpy.qos import qos_profile_sensor_data
-
-    if choice("image_reliability", reliability, RELIABILITY) == "reliable":
-        return CameraPublisher(node, namespace)
-    return CameraPublisher(_ImageQos(node, qos_profile_sensor_data), namespace)
 
 
 class SimControl:
@@ -176,7 +149,9 @@ class SimControl:
         self._camera_period = 1.0 / camera_rate
         self._next_frame = self.clock.now()
         self._publisher = (
-            None if camera is None else image_publisher(node, camera_namespace, image_reliability)
+            None
+            if camera is None
+            else CameraPublisher(node, camera_namespace, reliability=image_reliability)
         )
         node.create_subscription(Bool, CAMERA_SWITCH_TOPIC, self._on_camera_switch, 10)
         self.on_frame: list[Callable[[Frame], None]] = []
