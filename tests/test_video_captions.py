@@ -14,6 +14,8 @@ from conftest import require
 
 from uvs.control.records import ExploreRecord, Outcome, ServoResult, StepLog, StepRecord
 from uvs.control.servo import Servo, ServoConfig
+from uvs.features.layout import FeatureLayout
+from uvs.geometry import Intrinsics
 from uvs.interface.captions import caption
 from uvs.interface.overlay import (
     BANNER_COLOR,
@@ -23,6 +25,7 @@ from uvs.interface.overlay import (
     status_lines,
     view_from,
 )
+from uvs.interface.overlay_frames import OverlayFrames
 from uvs.interface.run_video import END_HOLD, VideoRecorder
 from uvs.protocols import FeatureLost, Frame, TrackState
 from uvs.sim.geometric import GeometricWorld
@@ -101,6 +104,25 @@ def test_while_the_arm_holds_for_a_lost_target_the_caption_says_so_and_no_banner
     )
     ill = dataclasses.replace(log.records[0], condition=1e6)
     assert any("ILL-CONDITIONED" in w for w in view_from(ill, world.layout, 0, None, path).warnings)
+
+
+def test_the_published_overlay_says_what_the_run_does_and_shows_the_end_once():
+    """OverlayFrames (the ROS overlay topic) draws the video's views: a lost target while
+    exploring is warned of under the motion's caption, and the end is published once more."""
+    layout = FeatureLayout.points([(W, H)], 1)
+    sent: list[tuple[np.ndarray, float]] = []
+    frames = OverlayFrames(layout, lambda image, stamp: sent.append((image, stamp)))
+    corners = np.array([[40.0, 30.0], [80.0, 30.0], [80.0, 60.0], [40.0, 60.0]])
+    lost = TrackState(corners, corners.mean(axis=0), ok=False, score=0.1, reason="occluded")
+    frames.on_explore(ExploreRecord(2, 9, "J4", -0.15, np.zeros(3)))
+    frames(0, Frame(gray(), None, 1.5, Intrinsics.from_focal(float(W), W, H)), lost)
+    view = frames.view(lost)
+    assert view.caption == "exploring J4 -0.15 rad (2/9)"
+    assert view.warnings == ("TARGET LOST (occluded): ARM HOLDS, SEARCHING",)
+    frames.on_end(_result(Outcome.STOPPED, 0, np.nan, detail="interrupted", exploring=True))
+    assert [stamp for _, stamp in sent] == [1.5, 1.5]  # the last frame again, once
+    assert frames.view(lost).caption == "ended: stopped while exploring: interrupted"
+    np.testing.assert_array_equal(sent[-1][0], draw_overlay(gray(), frames.view(lost)))
 
 
 class KeptVideo(VideoRecorder):

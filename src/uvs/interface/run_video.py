@@ -14,7 +14,7 @@ from uvs.control.records import ExploreRecord, ServoResult, StepRecord
 from uvs.features.layout import FeatureLayout
 from uvs.interface.captions import caption
 from uvs.interface.media import VideoWriter
-from uvs.interface.overlay import OverlayView, draw_overlay, view_from
+from uvs.interface.overlay import OverlayView, draw_overlay, tracker_warnings, view_from
 from uvs.protocols import Frame, TrackState
 
 END_HOLD = 1.0  # s: the video holds its last frame this long, captioned with how the run ended
@@ -76,7 +76,10 @@ class VideoRecorder:
         """The view of the next frame (its tracked ``state``), from the latest records."""
         if self.waypoints is None:  # exploring: the tracked region (and the target)
             text = caption(None, None, self.result, self.explore)
-            return OverlayView(state.corners, state.center, self.goal, caption=text)
+            warnings = tracker_warnings(state)
+            return OverlayView(
+                state.corners, state.center, self.goal, warnings=warnings, caption=text
+            )
         return view_from(
             self.record, self.layout, self.camera, state, self.waypoints, result=self.result
         )
