@@ -133,7 +133,8 @@ class Servo:
         tool may hide it as it arrives) its last position is the goal. A bad goal, Jacobian or
         exploration range raises ParameterError before anything moves; after that every run
         ends with an :class:`Outcome` and its reason (success, the step budget, divergence,
-        lost features, no joint moving the features, a fault, a stop request), the arm stopped.
+        lost features, no joint moving the features, a fault, a stop request), the arm stopped,
+        and the observers are told the result (``on_end``).
         """
         if not hasattr(goal, "measure"):
             goal = self._goal(goal)
