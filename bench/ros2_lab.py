@@ -53,6 +53,7 @@ MOVING = 0.02  # rad/s: the arm moves
 STOPPED = 0.01  # rad/s: the arm is at zero velocity
 CONTROL_PERIOD = 1 / 50  # s: Ros2Arm's default rate
 START_TIMEOUT = 120.0  # s for the lab's first joint state and frame
+OWN_TOPICS = {"/rosout", "/parameter_events"}  # every node's
 
 
 @dataclass
@@ -64,13 +65,14 @@ class Record:
     success: bool | None = None
     outcome: str = "?"
     reason: str = ""
+    foreign_states: int = 0  # another graph's joint states heard (a shared domain: void)
     start_px: float | None = None
     true_final_px: float | None = None
     tracked: int | None = None
     received: int | None = None
     stop_s: float | None = None
     stale_after: float | None = None
-    max_frame_gap_s: float | None = None  # between the lab's frames (its own drops)
+    max_frame_gap_s: float | None = None  # between the lab's frames while the servo ran
     load_average: float = 0.0  # the machine's 1-minute load at the run's end
     wall_s: float = 0.0
 
@@ -103,12 +105,16 @@ class Truth:
         self._seconds = seconds
         self.states: list[tuple[float, np.ndarray, float]] = []
         self.frames: list[float] = []
+        self.foreign = 0  # joint states of other arms
         self.lock = threading.Lock()
         node.create_subscription(JointState, "/joint_states", self._on_state, 100)
         node.create_subscription(CameraInfo, f"{NAMESPACE}/{COLOR_INFO}", self._on_info, 100)
 
     def _on_state(self, msg) -> None:  # noqa: ANN001
         index = {n: i for i, n in enumerate(msg.name)}
+        if not all(n in index for n in self._names):
+            self.foreign += 1  # another graph's arm in this domain
+            return
         order = [index[n] for n in self._names]
         q = np.asarray(msg.position)[order]
         speed = float(np.max(np.abs(np.asarray(msg.velocity)))) if len(msg.velocity) else 0.0
@@ -123,9 +129,11 @@ class Truth:
         """The true image error (px) of the pick's point at joint positions ``q``."""
         return float(self._layout.image_error(self._goal - self._truth.true_features(q)))
 
-    def max_frame_gap(self) -> float | None:
+    def max_frame_gap(self, since: float) -> float | None:
+        """The longest gap (s) between frames stamped after ``since`` (system clock)."""
         with self.lock:
-            return float(np.max(np.diff(self.frames))) if len(self.frames) > 1 else None
+            stamps = [t for t in self.frames if t > since]
+        return float(np.max(np.diff(stamps))) if len(stamps) > 1 else None
 
     def moving_since(self) -> float | None:
         with self.lock:
@@ -157,6 +165,23 @@ def wait(condition, timeout: float) -> bool:  # noqa: ANN001
     return True
 
 
+def quiet_graph(tries: int = 5):  # noqa: ANN201 (Graph, rclpy Node, domain)
+    """A graph in a private ROS domain where no other node's topics are heard within 1 s (tests
+    or benches beside this one pick random domains too)."""
+    from uvs.ros2.env import Graph, private_domain
+
+    for _ in range(tries):
+        domain = private_domain()
+        graph = Graph(domain)
+        node = graph.node("uvs_bench_truth")
+        time.sleep(1.0)
+        heard = {t for t, _ in node.get_topic_names_and_types()} - OWN_TOPICS
+        if not heard:
+            return graph, node, domain
+        graph.close()
+    raise SystemExit(f"no quiet ROS domain in {tries} tries")
+
+
 def frames_report(summary: dict) -> tuple[int | None, int | None]:
     """(tracked, received) from the servo's summary (its ``frames`` report), if it has one."""
     report = summary.get("frames")
@@ -169,13 +194,14 @@ def one_run(args: argparse.Namespace, robot: str, load: int, kind: str, seed: in
     from std_msgs.msg import Bool
 
     from uvs.cli.ros2 import stop
-    from uvs.ros2.env import Graph, loopback_environment, private_domain
+    from uvs.ros2.env import loopback_environment
     from uvs.ros2.sim import CAMERA_SWITCH_TOPIC
 
     record = Record(robot, load, kind, seed)
     home = args.out / f"{robot}-load{load}-{kind}-seed{seed}"
     home.mkdir(parents=True, exist_ok=True)
-    domain, started = private_domain(), time.monotonic()
+    graph, node, domain = quiet_graph()
+    started = time.monotonic()
     env = {**os.environ, **loopback_environment(domain)}
     env.pop("ROS_LOCALHOST_ONLY", None)
     ros2 = [sys.executable, "-m", "uvs.cli.ros2"]
@@ -183,8 +209,7 @@ def one_run(args: argparse.Namespace, robot: str, load: int, kind: str, seed: in
     lab += ["--active-controller", args.controller, "--image-qos", args.image_qos]
     servo = [*ros2, "servo", "--robot", robot, "--seed", str(seed), "--domain", str(domain)]
     servo += ["--set", f"ros2.controller={args.controller}", "--out", str(home / "runs")]
-    with Graph(domain) as graph:
-        node = graph.node("uvs_bench_truth")
+    with graph:
         truth = Truth(node, robot, seed)
         switch = node.create_publisher(Bool, CAMERA_SWITCH_TOPIC, 10)
         with (home / "sim.log").open("w") as log:
@@ -194,7 +219,7 @@ def one_run(args: argparse.Namespace, robot: str, load: int, kind: str, seed: in
             if not wait(lambda: truth.states and truth.frames, START_TIMEOUT):
                 record.reason = f"the lab did not start within {START_TIMEOUT:g} s (sim.log)"
                 return record
-            record.start_px = truth.error(truth.states[-1][1])
+            record.start_px, servo_started = truth.error(truth.states[-1][1]), time.time()
             with (home / "servo.log").open("w") as log:
                 client = subprocess.Popen(servo, env=env, stdout=log, stderr=subprocess.STDOUT)
             if kind == "loss":
@@ -218,8 +243,9 @@ def one_run(args: argparse.Namespace, robot: str, load: int, kind: str, seed: in
             stop(sim)
         with truth.lock:
             record.true_final_px = truth.error(truth.states[-1][1])
+            record.foreign_states = truth.foreign
         if kind == "reach":
-            record.max_frame_gap_s = truth.max_frame_gap()
+            record.max_frame_gap_s = truth.max_frame_gap(servo_started)
         if kind == "loss" and not record.reason:
             record.stop_s = truth.stop_time()
     folders = list((home / "runs").glob("*/summary.json"))
@@ -321,6 +347,9 @@ def main() -> None:
     failed = [r for r in records if not r.success and r.kind == "reach"]
     for r in failed:
         print(f"  {r.robot} load {r.load} seed {r.seed}: {r.outcome}: {r.reason[:160]}")
+    for r in records:
+        if r.foreign_states:
+            print(f"  void: {r.robot} load {r.load} {r.kind} seed {r.seed} shared its domain")
 
 
 if __name__ == "__main__":
