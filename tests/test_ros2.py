@@ -338,8 +338,9 @@ def test_uvs_ros2_up_reaches(tmp_path: Path) -> None:
 
 
 def test_uvs_log_records_go_through_the_node_logger(graph: Graph) -> None:
-    """uvs's log records reach /rosout from the node, at their level, and only there (not the
-    root's handlers too) until undone."""
+    """uvs's log records reach /rosout from the node, at their level (one call site may log at
+    several: rclpy refuses that of its own callers), and only there (not the root's handlers
+    too) until undone."""
     from rcl_interfaces.msg import Log
 
     from uvs.ros2.node import log_to_node
@@ -355,10 +356,14 @@ def test_uvs_log_records_go_through_the_node_logger(graph: Graph) -> None:
             10.0,
             0.1,
         )
+        for level in (logging.ERROR, logging.CRITICAL):
+            logger.log(level, "at %d", level)
+        assert _wait(lambda: any(m.msg == "uvs.talk: at 50" for m in heard), 10.0)
     finally:
         undo()
-    (msg, *_) = [m for m in heard if m.name == "uvs_talker"]
-    assert (msg.level, msg.msg) == (Log.WARN, "uvs.talk: hello rosout")
+    talked = [(m.level, m.msg) for m in heard if m.name == "uvs_talker"]
+    assert talked[0] == (Log.WARN, "uvs.talk: hello rosout")
+    assert talked[-2:] == [(Log.ERROR, "uvs.talk: at 40"), (Log.FATAL, "uvs.talk: at 50")]
     assert logging.getLogger("uvs").propagate and not logging.getLogger("uvs").handlers
 
 
@@ -366,26 +371,33 @@ def test_uvs_log_records_go_through_the_node_logger(graph: Graph) -> None:
 def test_uvs_ros2_servo_records_its_run_folder_and_publishes_the_overlay(
     graph: Graph, tmp_path: Path
 ) -> None:
-    """``uvs ros2 servo --out`` on the simulated system: the run folder agrees with the run
-    (a step budget of 3), and the overlay arrives as images of the camera's size."""
+    """``uvs ros2 servo --out`` on the simulated system (on its /clock: a loaded machine renders
+    it slower than real time; trajectories to the active trajectory controller): the run folder agrees with the run (a step budget of 3), the
+    overlay arrives as images of the camera's size, the status topic ends with the outcome, and
+    no traceback is printed at shutdown."""
     require("mujoco")
+    from std_msgs.msg import String
+
+    from uvs.ros2.sim import latched
     from uvs.ros2.sim_mujoco import MujocoSystem
     from uvs.runs.build import demo_world
 
     world, task = demo_world(0)
     size = world.pinholes["center"].intrinsics
-    system = MujocoSystem(graph.node("sim_for_servo"), world, task, preset("wam7"))
-    overlays = []
-    graph.node("overlay_probe").create_subscription(
-        Image, "/uvs/overlay/image_raw", overlays.append, 10
+    system = MujocoSystem(graph.node("sim_for_servo"), world, task, preset("wam7"), sim_time=True)
+    overlays, statuses = [], []
+    probe = graph.node("overlay_probe")
+    probe.create_subscription(Image, "/uvs/overlay/image_raw", overlays.append, 10)
+    probe.create_subscription(
+        String, "/uvs_servo/status", lambda m: statuses.append(json.loads(m.data)), latched()
     )
     out = tmp_path / "runs"
     system.start()
     try:
         done = subprocess.run(
             [sys.executable, "-m", "uvs.cli.ros2", "servo", "--out", str(out), "--max-steps", "3"]
-            + ["--domain", str(graph.context.get_domain_id()), "--stale-after", "2"]
-            + ["--set", "safety.frozen_after=4"],  # a loaded machine: see the test above
+            + ["--domain", str(graph.context.get_domain_id()), "--sim-time"]
+            + ["--mode", "position"],  # moves end on ROS time; a slow sim slows them
             capture_output=True,
             text=True,
             timeout=300,
@@ -395,6 +407,7 @@ def test_uvs_ros2_servo_records_its_run_folder_and_publishes_the_overlay(
         system.close()
     (folder,) = out.iterdir()
     assert f"run folder: {folder}" in done.stdout, done.stdout + done.stderr
+    assert "Traceback" not in done.stderr, done.stderr
     assert folder.name.startswith("ros2-servo-seed0-")
     summary = json.loads((folder / "summary.json").read_text())
     steps = [json.loads(line) for line in (folder / "steps.jsonl").read_text().splitlines()]
@@ -409,6 +422,12 @@ def test_uvs_ros2_servo_records_its_run_folder_and_publishes_the_overlay(
     image = overlays[-1]
     assert (image.encoding, image.width, image.height) == ("rgb8", size.width, size.height)
     assert len(image.data) == size.width * size.height * 3
+    assert _wait(lambda: statuses and statuses[-1]["phase"] == "ended", 5.0), statuses
+    phases = [s["phase"] for s in statuses]
+    assert phases[0] == "connecting" and "exploring" in phases, phases
+    end = statuses[-1]
+    assert (end["outcome"], end["step"]) == (summary["outcome"], summary["steps"])
+    assert end["error"] == pytest.approx(summary["final_error_px"], abs=1e-3)
 
 
 def test_threads_left_are_daemons() -> None:

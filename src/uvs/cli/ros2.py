@@ -1,7 +1,10 @@
 """``uvs ros2 ...``: ROS 2 nodes (a simulated ros2_control arm with its RealSense; the UVS node).
 
-Every process joins the graph on loopback only (a Fast DDS profile without multicast) in one ROS
-domain: ``--domain``, else ``ROS_DOMAIN_ID``; ``uvs ros2 up`` takes a private one of its own.
+``sim`` and ``servo`` join the user's graph: their RMW, DDS profile and ``ROS_DOMAIN_ID`` when
+they set them, else loopback only (a Fast DDS profile without multicast); ``--domain`` over the
+environment's. ``uvs ros2 up`` starts a graph of its own: loopback, a private domain. Arguments
+after ``--ros-args`` (remappings, ``--params-file``, ``-p``) go to rclpy; the servo reads its
+run configuration from the parameters they give ``uvs_servo`` (flags override them).
 """
 
 from __future__ import annotations
@@ -19,11 +22,13 @@ from uvs.cli.options import SEED, HelpFormatter, Number, OutputPath
 from uvs.cli.ros_options import interrupt_on_signals
 from uvs.robots import ROBOTS
 from uvs.ros2.controllers import PRESETS
+from uvs.runs.config import CONTROLLERS
 
 DURATION = Number(float, 0, 7 * 24 * 3600.0, low_open=True)  # s, at most a week
 DOMAIN = Number(int, 0, 101)
 STOP_TIMEOUT = 5.0  # s for the simulated system to stop before it is killed
 HELP = "ROS 2 nodes: a simulated ros2_control arm + RealSense, the UVS node"
+IMAGE_QOS = ("reliable", "best_effort")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -40,23 +45,52 @@ def register(sub: argparse._SubParsersAction) -> None:
         epilog="examples:\n  uvs ros2 sim\n  uvs ros2 sim --domain 7 --duration 60",
         formatter_class=HelpFormatter,
     )
-    _common(sim)
+    sim.add_argument("--robot", choices=sorted(ROBOTS), default="wam7", help="the robot")
+    sim.add_argument("--seed", type=SEED, default=0, help="the demo episode (pick, goal)")
+    sim.add_argument(
+        "--preset",
+        choices=sorted(PRESETS),
+        default=None,
+        help="controller preset (none: the robot's)",
+    )
+    sim.add_argument("--camera-namespace", default="/camera/camera", help="camera topics")
+    sim.add_argument("--domain", type=DOMAIN, default=None, help="ROS_DOMAIN_ID")
     sim.add_argument(
         "--camera-rate", type=Number(float, 0, 90, low_open=True), default=30.0, help="Hz"
     )
+    sim.add_argument(
+        "--active-controller",
+        choices=CONTROLLERS,
+        default="trajectory",
+        help="the one active controller, as ur_robot_driver runs one: commands to the other "
+        "are ignored (and counted)",
+    )
+    sim.add_argument(
+        "--image-qos",
+        choices=IMAGE_QOS,
+        default="reliable",
+        help="the images' reliability (best_effort: realsense2_camera's SENSOR_DATA profile)",
+    )
     _pace_flags(sim)
     sim.add_argument("--duration", type=DURATION, default=None, help="stop after SECONDS")
+    _ros_args(sim)
     sim.set_defaults(func=run_sim)
     servo = nodes.add_parser(
         "servo",
         help="the UVS node: track on the camera topics, explore, servo the arm",
-        description="Without --region/--target the task is the pick the simulated system "
-        "latches on /uvs_sim/task. The run is recorded to a run folder under --out as the "
-        "demo's; the annotated overlay goes out on /uvs/overlay/image_raw.",
-        epilog="examples:\n  uvs ros2 servo --domain 7\n  uvs ros2 servo --joints 1 2 4 --out runs",
+        description="With --gui the user picks the region and target in a window on the camera, "
+        "which then shows the run. Otherwise, without --region/--target, the task is the pick "
+        "the simulated system latches on /uvs_sim/task. The run is recorded to a run folder "
+        "under --out as the demo's; the annotated overlay goes out on /uvs/overlay/image_raw, "
+        "the run's status on /uvs_servo/status; /uvs_servo/stop (std_srvs/Trigger) and "
+        "/uvs_servo/pause (std_srvs/SetBool) stop and pause it. --ros-args comes last.",
+        epilog="examples:\n  uvs ros2 servo --domain 7\n"
+        "  uvs ros2 servo --joints 1 2 4 --out runs\n"
+        "  uvs ros2 servo --robot ur5e --gui --ros-args --params-file params.yaml\n"
+        "  uvs ros2 servo --robot ur5e --set ros2.tf_prefix=left_ --ros-args "
+        "-r joint_states:=/left/joint_states",
         formatter_class=HelpFormatter,
     )
-    _common(servo)
     _servo_flags(servo)
     servo.set_defaults(func=run_servo)
     up = nodes.add_parser(
@@ -65,7 +99,6 @@ def register(sub: argparse._SubParsersAction) -> None:
         epilog="examples:\n  uvs ros2 up\n  uvs ros2 up --robot wam4 --joints 2 4",
         formatter_class=HelpFormatter,
     )
-    _common(up)
     _servo_flags(up)
     up.add_argument(
         "--logs", type=OutputPath(), default=None, help="the sim's log file (none: a temp folder)"
@@ -95,27 +128,44 @@ def _pace_flags(parser: argparse.ArgumentParser, sim_time: bool = True) -> None:
         )
 
 
-def _common(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--robot", choices=sorted(ROBOTS), default="wam7", help="the robot")
-    parser.add_argument("--seed", type=SEED, default=0, help="the demo episode (pick, goal)")
+def _ros_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
-        "--preset",
-        choices=sorted(PRESETS),
-        default=None,
-        help="controller preset (none: the robot's)",
+        "--ros-args",
+        nargs=argparse.REMAINDER,
+        default=[],
+        metavar="ARG",
+        help="the rest of the command line goes to rclpy, as a ROS 2 node's (-r from:=to, "
+        "--params-file FILE, -p name:=value)",
     )
-    parser.add_argument("--camera-namespace", default="/camera/camera", help="camera topics")
-    parser.add_argument("--domain", type=DOMAIN, default=None, help="ROS_DOMAIN_ID")
 
 
 def _servo_flags(parser: argparse.ArgumentParser) -> None:
-    """The run's fields (bound to ``RunConfig``, as ``uvs ros servo``'s), and the connection's."""
+    """The run's fields (bound to ``RunConfig``, as ``uvs ros servo``'s: set only when given, so
+    a params file's values hold otherwise), and ``--ros-args``."""
     from uvs.cli.options import add_field, add_servo_fields, add_set, joints_flag
 
+    add_field(parser, "--robot", "arm.robot", choices=sorted(ROBOTS))
+    add_field(parser, "--seed", "seed", type=SEED)
     joints_flag(parser)
+    add_field(parser, "--preset", "ros2.preset", choices=sorted(PRESETS))
+    add_field(parser, "--controller", "ros2.controller", choices=CONTROLLERS)
+    add_field(parser, "--camera-namespace", "ros2.camera_namespace")
+    add_field(parser, "--domain", "ros2.domain", type=DOMAIN)
+    add_field(
+        parser,
+        "--gui",
+        "gui",
+        action="store_const",
+        const=True,
+        help="pick the region (p: a point, c: 4 corners) and the target in a window, then watch "
+        "the run there (space pause, s stop, q quit)",
+    )
+    add_field(parser, "--region", "ros2.region", type=float, nargs="+", metavar="PX")
+    add_field(parser, "--target", "target", type=float, nargs="+", metavar="Y")
     add_field(parser, "--tracker", "tracker.name")
     add_field(parser, "--depth", "cameras.depth", action=argparse.BooleanOptionalAction)
     add_field(parser, "--stale-after", "safety.stale_after", type=float)
+    add_field(parser, "--connect-timeout", "ros2.connect_timeout", type=float)
     add_field(parser, "--out", "recording.out", type=OutputPath(folder=True))
     add_field(
         parser,
@@ -126,25 +176,22 @@ def _servo_flags(parser: argparse.ArgumentParser) -> None:
     )
     add_servo_fields(parser)
     add_set(parser)
-    parser.add_argument(
-        "--connect-timeout", type=Number(float, 0, 600, low_open=True), default=30.0, help="s"
-    )
+    _ros_args(parser)
 
 
 def _config(args: argparse.Namespace):  # noqa: ANN202 (RunConfig)
+    """The run configuration: the parameters ``--ros-args`` gives ``uvs_servo`` (a params
+    file), then the flags (``up``: the sim's time unless ``--no-sim-time``)."""
     from uvs.cli.options import overrides
+    from uvs.ros2.node import NODE_NAME
+    from uvs.ros2.params import from_arguments
     from uvs.runs.config import load_config, merge
 
-    connection = {
-        "preset": args.preset,
-        "camera_namespace": args.camera_namespace,
-        "domain": args.domain,
-        "connect_timeout": getattr(args, "connect_timeout", 30.0),
-    }
-    if getattr(args, "simulated", False):  # up: the sim's time unless --no-sim-time
-        connection["use_sim_time"] = True
-    base = {"world": "ros2", "seed": args.seed, "arm": {"robot": args.robot}, "ros2": connection}
-    return load_config(None, merge(base, overrides(args)))
+    base = {"world": "ros2"}
+    if getattr(args, "simulated", False):
+        base["ros2"] = {"use_sim_time": True}
+    given = merge(from_arguments(args.ros_args, NODE_NAME), base)
+    return load_config(None, merge(given, overrides(args)))
 
 
 def run_sim(args: argparse.Namespace) -> int:
@@ -159,7 +206,7 @@ def run_sim(args: argparse.Namespace) -> int:
     interrupt_on_signals()
     logging.getLogger("uvs.sim.pacing").setLevel(logging.INFO)  # the real-time factor
     world, task = demo_world(args.seed, args.robot)
-    with Graph(args.domain) as graph:
+    with Graph(args.domain, private=False, args=args.ros_args) as graph:
         system = MujocoSystem(
             graph.node("uvs_sim"),
             world,
@@ -167,14 +214,17 @@ def run_sim(args: argparse.Namespace) -> int:
             controllers,
             camera_namespace=args.camera_namespace,
             camera_rate=args.camera_rate,
+            image_reliability=args.image_qos,
+            active=args.active_controller,
             sim_time=args.sim_time,
             real_time=args.real_time,
         )
         system.start()
         print(
-            f"uvs ros2 sim: {args.robot} on /joint_states, {controllers.velocity_topic}, "
-            f"{controllers.position_topic}; camera on {args.camera_namespace} "
-            f"(ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']})",
+            f"uvs ros2 sim: {args.robot} on {controllers.joint_states}, "
+            f"{controllers.velocity_topic}, {controllers.position_topic} ({args.active_controller} "
+            f"controller active); camera on {args.camera_namespace} ({args.image_qos}; "
+            f"ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')})",
             flush=True,
         )
         try:
@@ -191,48 +241,54 @@ def run_sim(args: argparse.Namespace) -> int:
     return 0
 
 
-def serve(args: argparse.Namespace) -> int:
+def serve(config, ros_args: list[str]) -> int:  # noqa: ANN001 (RunConfig)
     """Connect to the arm and camera, run the servo recorded to its run folder (as
     ``uvs ros servo``'s) with the overlay on ROS 2, print how it ended; 0 when it reached."""
     from uvs.cli import ros_servo
     from uvs.ros2.node import ros2_overlay
+    from uvs.ros2.status import status_of
 
     return ros_servo.serve(
-        _config(args),
-        lambda run: ros2_overlay(run.source.node, run.layout, run.goal),  # the UVS node's
+        config,
+        lambda run: ros2_overlay(status_of(run).node, run.layout, run.goal),  # uvs_servo's
         "uvs ros2 servo",
+        ros_args,
     )
 
 
 def run_servo(args: argparse.Namespace) -> int:
     interrupt_on_signals()
-    return serve(args)
+    return serve(_config(args), args.ros_args)
 
 
 def run_up(args: argparse.Namespace) -> int:
-    from uvs.ros2.env import loopback_environment, private_domain
+    from uvs.ros2.env import loopback_environment, private_domain, use_loopback
 
-    if args.domain is None:
-        args.domain = private_domain()
-    env = {**os.environ, **loopback_environment(args.domain)}
-    env.pop("ROS_LOCALHOST_ONLY", None)
+    config = _config(args)  # every input checked before anything starts
+    domain = private_domain() if config.ros2.domain is None else config.ros2.domain
+    config = config.model_copy(update={"ros2": config.ros2.model_copy(update={"domain": domain})})
+    use_loopback(domain)  # this process and the sim: a graph of uvs's own
+    env = {**os.environ, **loopback_environment(domain)}
     logs = args.logs or Path(tempfile.mkdtemp(prefix="uvs-ros2-")) / "sim.log"
     logs.parent.mkdir(parents=True, exist_ok=True)
-    argv = [sys.executable, "-m", "uvs.cli.ros2", "sim", "--robot", args.robot]
-    argv += ["--seed", str(args.seed), "--camera-namespace", args.camera_namespace]
-    if args.preset is not None:
-        argv += ["--preset", args.preset]
+    ros2 = config.ros2
+    argv = [sys.executable, "-m", "uvs.cli.ros2", "sim", "--robot", config.arm.robot]
+    argv += ["--seed", str(config.seed), "--camera-namespace", ros2.camera_namespace]
+    argv += ["--active-controller", ros2.controller]  # the one the servo drives
+    if ros2.preset is not None:
+        argv += ["--preset", ros2.preset]
     argv += ["--real-time"] if args.real_time else []
-    argv += ["--sim-time" if _config(args).ros2.use_sim_time else "--no-sim-time"]
+    argv += ["--sim-time" if ros2.use_sim_time else "--no-sim-time"]
+    argv += ["--ros-args", *args.ros_args] if args.ros_args else []
     interrupt_on_signals()
     # the sim stays in this session: Linux's autogroup scheduling then shares the CPU between
     # the two as one group (in a session of its own it starved the tracker on a loaded machine);
     # Ctrl-C reaches both, and both stop cleanly
     with logs.open("w") as log:
         sim = subprocess.Popen(argv, env=env, stdout=log, stderr=subprocess.STDOUT)
-    print(f"uvs ros2 up: sim (PID {sim.pid}) in ROS domain {args.domain}, log {logs}", flush=True)
+    print(f"uvs ros2 up: sim (PID {sim.pid}) in ROS domain {domain}, log {logs}", flush=True)
     try:
-        return serve(args)
+        return serve(config, args.ros_args)
     finally:
         stop(sim)
         print(f"uvs ros2 up: sim exited ({sim.returncode})", flush=True)

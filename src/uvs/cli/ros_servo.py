@@ -76,13 +76,14 @@ def run_servo(args: argparse.Namespace) -> int:
     return serve(load_config(None, given))
 
 
-def serve(config, overlay=None, name: str = "uvs ros servo") -> int:  # noqa: ANN001
+def serve(config, overlay=None, name: str = "uvs ros servo", ros_args=()) -> int:  # noqa: ANN001
     """Run the UVS node of ``config`` (validated; world ``ros`` or ``ros2``), recorded to its run
     folder as the demo's (under ``recording.out``), its overlay on ``/uvs/overlay/image_raw``;
     0 when it reached the goal, 130 when a signal ended it (recorded as stopped; a signal while
     connecting ends the command at once). ``overlay(run)`` makes the overlay's publisher
     (default: ROS 1's, :func:`uvs.ros.overlay_topic.ros1_overlay`; a ROS 2 node passes its own);
-    ``name`` opens every line printed and names the run folder's kind."""
+    ``name`` opens every line printed and names the run folder's kind; ``ros_args``: a ROS 2
+    node's ``--ros-args`` (:func:`uvs.runs.build.build`)."""
     from uvs.cli.interrupt import EXIT_STATUS, interrupted_line, stopping_on_signals
     from uvs.cli.options import check_output
     from uvs.cli.progress import Progress, report
@@ -105,7 +106,7 @@ def serve(config, overlay=None, name: str = "uvs ros servo") -> int:  # noqa: AN
     )
     progress = Progress(config.servo.max_steps)
     try:
-        with build(config) as run:
+        with build(config, ros_args=ros_args) as run:
             folder = run_folder(run, name.removeprefix("uvs ").replace(" ", "-"))
             frames = (overlay or _ros1_overlay)(run)
             run.tracked.subscribe(frames)

@@ -1,12 +1,15 @@
-"""rclpy on a private graph: loopback-only Fast DDS, a ROS domain of its own, one spinning thread
-per node.
+"""rclpy on a graph: uvs's own (loopback-only Fast DDS, a ROS domain of its own) or a lab's (its
+RMW, domain and DDS profile); one spinning thread per node.
 
-:func:`loopback_environment` gives the variables every process uvs starts gets: a Fast DDS
+:func:`loopback_environment` gives the variables every process of a graph uvs starts itself
+gets (``uvs ros2 up``, the tests): a Fast DDS
 profile with only shared memory and UDP bound to 127.0.0.1 (discovery by unicast to 127.0.0.1,
 no multicast; a shared memory segment that holds camera images: a 640x480 image arrives in ~2 ms,
 not the ~13-23 ms of 64 KB datagrams or of Fast DDS's default 512 KB segment),
 ``ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT`` so rmw_fastrtps keeps that profile
 (``LOCALHOST`` would add sockets on every interface), and a ``ROS_DOMAIN_ID``.
+:func:`use_environment` keeps a lab's: when the user set any of :data:`GRAPH_VARIABLES`, the
+DDS is theirs (loopback otherwise); their ``ROS_DOMAIN_ID`` unless a domain is given.
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ import os
 import random
 import tempfile
 import threading
+from collections.abc import Sequence
 from pathlib import Path
 from types import ModuleType
 
@@ -67,6 +71,15 @@ PROFILE = f"""<?xml version="1.0" encoding="UTF-8"?>
   </profiles>
 </dds>
 """
+# what names a lab's graph: with any of them set, uvs leaves the DDS to the user
+GRAPH_VARIABLES = (
+    "RMW_IMPLEMENTATION",
+    "FASTDDS_DEFAULT_PROFILES_FILE",
+    "ROS_AUTOMATIC_DISCOVERY_RANGE",
+    "ROS_STATIC_PEERS",
+    "ROS_LOCALHOST_ONLY",
+    "CYCLONEDDS_URI",
+)
 MAX_DOMAIN = 101  # ROS 2 domain ids 0..101 keep clear of the ephemeral ports on Linux
 
 
@@ -123,17 +136,43 @@ def use_loopback(domain: int | None = None) -> dict[str, str]:
     return env
 
 
+def use_environment(domain: int | None = None) -> dict[str, str]:
+    """Join the user's graph: their DDS settings when they set any of :data:`GRAPH_VARIABLES`
+    (``domain``, if given, over their ``ROS_DOMAIN_ID``), else :func:`use_loopback`. Returns
+    the variables it set."""
+    if not any(os.environ.get(name) for name in GRAPH_VARIABLES):
+        return use_loopback(domain)
+    if domain is None:
+        return {}
+    env = {"ROS_DOMAIN_ID": loopback_environment(domain)["ROS_DOMAIN_ID"]}
+    os.environ.update(env)
+    return env
+
+
 class Graph:
     """This process on the ROS 2 graph: one rclpy context; each node spins in its own thread,
     so a slow callback (a tracker on an image) never delays another node's (joint states).
-    With ``use_sim_time`` every node starts on ROS time from ``/clock`` (a simulation's)."""
+    With ``use_sim_time`` every node starts on ROS time from ``/clock`` (a simulation's).
 
-    def __init__(self, domain: int | None = None, use_sim_time: bool = False):
-        use_loopback(domain)
+    ``private``: uvs's own graph, on loopback (:func:`use_loopback`); else the user's
+    (:func:`use_environment`). ``args`` are ROS arguments (what follows ``--ros-args``:
+    remappings ``-r from:=to``, ``--params-file``, ``-p``), applied to every node.
+    """
+
+    def __init__(
+        self,
+        domain: int | None = None,
+        use_sim_time: bool = False,
+        *,
+        private: bool = True,
+        args: Sequence[str] = (),
+    ):
+        (use_loopback if private else use_environment)(domain)
         self.use_sim_time = use_sim_time
         rclpy = import_ros2("rclpy")
         self.context = rclpy.Context()
-        rclpy.init(context=self.context)
+        # never sys.argv: the command line is uvs's (its --ros-args come here as ``args``)
+        rclpy.init(args=["uvs", "--ros-args", *args] if args else ["uvs"], context=self.context)
         self._spinning: list[tuple[object, object, threading.Thread]] = []
 
     def node(self, name: str):  # noqa: ANN201 (rclpy Node)

@@ -1,37 +1,43 @@
-"""The UVS node's ROS 2 side: an arm on ros2_control's controllers, an RGB-D camera on
-realsense2_camera's topics, a tracker on every frame; :func:`connect` hands them to a run.
+"""The UVS node's ROS 2 side: an arm on the lab's ros2_control controllers (the one a run
+drives), an RGB-D camera on realsense2_camera's topics, a tracker on every frame; :func:`connect`
+hands them to a run.
 
-Every frame is tracked, in order, in the camera subscription's thread (:class:`LiveFeatures`).
-The node ``uvs_servo`` is the UVS node's own: uvs's log records go through its logger (console,
-log file, ``/rosout``; :func:`log_to_node`) and it publishes the annotated overlay
-(:func:`ros2_overlay`).
-Every ROS 2 failure is a :class:`~uvs.errors.Fault`: during a run it ends the run with its
-reason, the arm stopped.
+Every frame is tracked in order (:class:`~uvs.features.live.LiveFeatures`). The node
+``uvs_servo`` is the UVS node's own: uvs's log records go through its logger (console, log file,
+``/rosout``; :func:`log_to_node`), it declares the run configuration as its parameters
+(:mod:`uvs.ros2.params`), publishes the run's status and serves stop and pause
+(:mod:`uvs.ros2.status`) and the annotated overlay (:func:`ros2_overlay`). With ``gui`` the user
+picks the task in the task window on the camera, which then shows the run
+(:class:`~uvs.interface.gui_run.GuiRun`, as the ROS 1 node's). Every ROS 2 failure is a
+:class:`~uvs.errors.Fault`: during a run it ends the run with its reason, the arm stopped.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import queue
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from uvs.errors import Fault
 from uvs.features.layout import FeatureLayout
+from uvs.features.live import LiveFeatures
 from uvs.features.task import Task
-from uvs.features.tracked import TrackedFeatures
+from uvs.interface.gui_run import GuiRun, pick_task
 from uvs.interface.overlay_frames import FRAME_ID, OVERLAY_TOPIC, OverlayFrames
-from uvs.protocols import Frame, Tracker
 from uvs.robots import robot
 from uvs.ros2 import inputs
 from uvs.ros2.arm import Ros2Arm
 from uvs.ros2.camera import NAMESPACE, Ros2Camera, image_message
-from uvs.ros2.controllers import Controllers, preset
+from uvs.ros2.controllers import PRESETS, Controllers
 from uvs.ros2.env import Graph
 from uvs.ros2.sim import TASK_TOPIC, latched
+from uvs.ros2.status import PausableStop, RunStatus
 from uvs.tracking import make_tracker
 
 log = logging.getLogger(__name__)
@@ -48,21 +54,27 @@ class NoTask(Fault):
 
 class NodeLog(logging.Handler):
     """Hands log records to a ROS 2 node's logger (its console, log file and ``/rosout``), at
-    their level: rcutils' severities are Python's numbers (DEBUG 10 ... FATAL 50)."""
+    their level (DEBUG ... CRITICAL as rcutils' DEBUG ... FATAL), each level from a line of its
+    own: rclpy refuses a call site (file and line) that logs at two severities."""
 
     def __init__(self, node):  # noqa: ANN001 (rclpy Node)
         from rclpy.logging import LoggingSeverity
 
         super().__init__()
         self.setFormatter(logging.Formatter("%(name)s: %(message)s"))
-        self._severity = LoggingSeverity
-        self.logger = node.get_logger()
-        self.logger.set_level(LoggingSeverity.DEBUG)  # the Python loggers' levels decide
+        self.logger = logger = node.get_logger()
+        logger.set_level(LoggingSeverity.DEBUG)  # the Python loggers' levels decide
+        self._by_level = (
+            lambda text: logger.debug(text),
+            lambda text: logger.info(text),
+            lambda text: logger.warning(text),
+            lambda text: logger.error(text),
+            lambda text: logger.fatal(text),
+        )
 
     def emit(self, record: logging.LogRecord) -> None:
         try:
-            level = self._severity(min(max(record.levelno // 10 * 10, 10), 50))
-            self.logger.log(self.format(record), level)
+            self._by_level[min(max(record.levelno // 10 - 1, 0), 4)](self.format(record))
         except Exception:  # noqa: BLE001 (logging must not raise)
             self.handleError(record)
 
@@ -88,56 +100,28 @@ def ros2_overlay(
     topic: str = OVERLAY_TOPIC,
 ) -> OverlayFrames:
     """:class:`OverlayFrames` published by ``node`` on ``topic`` (sensor_msgs/Image, rgb8),
-    stamped as the camera frame."""
+    stamped as the camera frame. A frame the tracking thread hands over after the close is
+    dropped (publishing on the destroyed publisher raised ``InvalidHandle`` at shutdown)."""
     from rclpy.time import Time
     from sensor_msgs.msg import Image
     from std_msgs.msg import Header
 
     pub = node.create_publisher(Image, topic, 2)
+    lock, open_ = threading.Lock(), [True]  # one publication or the close at a time
 
     def publish(image: np.ndarray, stamp: float) -> None:
         header = Header(stamp=Time(seconds=stamp).to_msg(), frame_id=FRAME_ID)
-        pub.publish(image_message(image, "rgb8", header))
+        message = image_message(image, "rgb8", header)
+        with lock:
+            if open_[0]:
+                pub.publish(message)
 
-    return OverlayFrames(layout, publish, goal, lambda: node.destroy_publisher(pub))
+    def close() -> None:
+        with lock:
+            open_[0] = False
+            node.destroy_publisher(pub)
 
-
-class LiveFeatures:
-    """:class:`TrackedFeatures` of one ROS 2 camera, tracked on every frame as it arrives (in
-    the subscription's thread, in order).
-
-    :meth:`measure` returns the features of the newest frame that had arrived when it was called
-    (waiting only for one being tracked), as the ROS 1 node's do: no comparison of the camera's
-    stamps with this machine's clock, which a camera on another computer need not share. A
-    stream that stopped is :class:`StaleFrames`. ``node`` is the UVS node, which publishes the
-    run's outputs (:func:`ros2_overlay`).
-    """
-
-    def __init__(self, camera: Ros2Camera, tracker: Tracker, *, depth: bool, node):  # noqa: ANN001
-        self.camera, self.node = camera, node
-        self.tracked = TrackedFeatures([camera.intrinsics], [tracker], depth=depth)
-        self.layout, self.size = self.tracked.layout, self.tracked.size
-        self._lock = threading.Lock()  # held while a frame is tracked
-
-    def start(self, region: np.ndarray) -> None:
-        """Start the tracker on ``region`` (a point or 4 corners) in the newest frame."""
-        frame = self.camera.read()
-        with self._lock:
-            self.tracked.initialize([frame], [region])
-        self.camera.listeners.append(self._push)
-
-    def _push(self, frame: Frame) -> None:
-        with self._lock:
-            self.tracked.push(0, frame)
-
-    def measure(self) -> np.ndarray:
-        self.camera.check()  # StaleFrames when the stream stopped
-        with self._lock:
-            return self.tracked.measure()
-
-    def close(self) -> None:
-        if self._push in self.camera.listeners:
-            self.camera.listeners.remove(self._push)
+    return OverlayFrames(layout, publish, goal, close)
 
 
 def wait_for_task(node, topic: str = TASK_TOPIC, timeout: float = 10.0) -> Task:  # noqa: ANN001
@@ -168,37 +152,66 @@ def wait_for_task(node, topic: str = TASK_TOPIC, timeout: float = 10.0) -> Task:
 
 @dataclass(frozen=True)
 class Ros2Settings:
-    """Where the arm and camera are and what to track (from the run configuration)."""
+    """Where the arm and camera are, what to track and which controller to drive (from the run
+    configuration)."""
 
     robot_name: str = "wam7"
     joints: tuple[int, ...] = (0, 1, 3)  # 0-based
     preset: str | None = None  # None: the robot's (ROBOT_PRESETS)
     overrides: dict = field(default_factory=dict)  # Controllers fields replacing the preset's
+    interface: str = "trajectory"  # the one controller driven: "trajectory" or "velocity"
     camera_namespace: str = NAMESPACE
     tracker: str = "esm"
+    redetect: bool | None = None  # None: the tracker's default
     depth: bool = True
     task: Task | None = None  # None: the simulated system's pick
+    gui: bool = False  # pick the task in the task window, which then shows the run
     stale_after: float = 0.5  # s
     connect_timeout: float = 20.0  # s
+    ros_args: tuple[str, ...] = ()  # what follows --ros-args (remappings, params files)
+    config: Any = None  # the run configuration, declared as the node's parameters
 
     def controllers(self) -> Controllers:
-        return preset(self.preset or ROBOT_PRESETS.get(self.robot_name, ""), **self.overrides)
+        """The preset's controllers with the given names; a forward position controller given
+        instead of the preset's trajectory controller replaces it."""
+        given = {k: v for k, v in self.overrides.items() if v is not None}
+        if "joints" in given:
+            given["joints"] = tuple(given["joints"])
+        if "position" in given and "trajectory" not in given:
+            given["trajectory"] = None
+        return dataclasses.replace(
+            PRESETS[self.preset or ROBOT_PRESETS.get(self.robot_name, "wam7")], **given
+        )
 
 
 @dataclass
 class Ros2Session:
-    """A connected UVS node: the arm, the live features of the task's region and the goal;
-    ``unlog`` stops routing uvs's logs to the node."""
+    """A connected UVS node: the arm, the live features of the task's region and the goal, the
+    run's status and stop signal (and, with the GUI, the run's view: the arm's clock; a tracked
+    target region); ``unlog`` stops routing uvs's logs to the node."""
 
     graph: Graph
+    node: Any  # the rclpy Node uvs_servo
     arm: Ros2Arm
     camera: Ros2Camera
     features: LiveFeatures
     goal: np.ndarray
+    status: RunStatus
     unlog: Callable[[], None]
+    view: GuiRun | None = None
+    target: LiveFeatures | None = None
+
+    @property
+    def stop(self) -> PausableStop:
+        return self.status.stop
 
     def close(self) -> None:
+        if self.view is not None:
+            self.view.gui.close()
         self.features.close()
+        if self.target is not None:
+            self.target.close()
+        self.status.close()
         self.arm.close()
         self.camera.close()
         self.unlog()
@@ -208,29 +221,37 @@ class Ros2Session:
 def connect(
     settings: Ros2Settings, domain: int | None = None, use_sim_time: bool = False
 ) -> Ros2Session:
-    """Join the graph (loopback, ``domain``; on ``/clock``'s time with ``use_sim_time``), reach
-    the arm and camera, start the tracker.
+    """Join the user's graph (their DDS settings, else loopback; ``domain``; on ``/clock``'s
+    time with ``use_sim_time``), reach the arm and camera, pick or wait for the task, start the
+    tracker.
 
     Raises a :class:`~uvs.errors.Fault` when something does not answer in time.
     """
     s = settings
     controllers = s.controllers()
-    tracker = make_tracker(s.tracker)  # an unknown name fails before joining
-    graph = Graph(domain, use_sim_time)
-    closers = [graph.close]
+    make_tracker(s.tracker, redetect=s.redetect)  # an unknown name fails before joining
+    graph = Graph(domain, use_sim_time, private=False, args=s.ros_args)
+    closers, gui = [graph.close], None
     try:
         node = graph.node(NODE_NAME)
         unlog = log_to_node(node)
         closers.append(unlog)
+        if s.config is not None:
+            from uvs.ros2.params import declare
+
+            declare(node, s.config)
         arm = Ros2Arm(
             graph.node("uvs_arm"),
             robot(s.robot_name),
             s.joints,
             controllers,
+            interface=s.interface,
             stale_after=s.stale_after,
             connect_timeout=s.connect_timeout,
         )
         closers.append(arm.close)
+        status = RunStatus(node, PausableStop(arm.stop))
+        closers.append(status.close)
         camera = Ros2Camera(
             graph.node("uvs_camera"),
             s.camera_namespace,
@@ -239,13 +260,33 @@ def connect(
             stale_after=s.stale_after,
         )
         closers.append(camera.close)
-        task = s.task or wait_for_task(graph.node("uvs_task"), timeout=s.connect_timeout)
-        features = LiveFeatures(camera, tracker, depth=s.depth, node=node)
+        if s.gui:
+            gui, task = pick_task(s.camera_namespace, camera, s.depth, "uvs ros2 servo")
+            closers.append(gui.close)
+        else:
+            task = s.task or wait_for_task(graph.node("uvs_task"), timeout=s.connect_timeout)
+        features, target = _track(camera, task.regions[0], s), None
+        closers.append(features.close)
         goal = features.layout.check_target(task.goal, "target")
-        features.start(task.regions[0])
+        if task.target_regions is not None:
+            target = _track(camera, task.target_regions[0], s)
+            closers.append(target.close)
     except BaseException:
         for close in reversed(closers):
             close()
         raise
     log.info("tracking %s with %s; goal %s", task.regions[0].tolist(), s.tracker, goal.tolist())
-    return Ros2Session(graph, arm, camera, features, goal, unlog)
+    status.publish(phase="ready")
+    session = Ros2Session(graph, node, arm, camera, features, goal, status, unlog, target=target)
+    if gui is not None:
+        session.view = arm.clock = GuiRun(gui, features, goal, arm.clock)
+        gui.arm = arm  # stopped on pause
+        gui.stop = status.stop.nonblocking()  # the run's stop; its window never waits on it
+    return session
+
+
+def _track(camera: Ros2Camera, region: np.ndarray, settings: Ros2Settings) -> LiveFeatures:
+    tracker = make_tracker(settings.tracker, redetect=settings.redetect)
+    features = LiveFeatures(camera, tracker, depth=settings.depth)
+    features.start(region)
+    return features

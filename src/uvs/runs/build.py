@@ -56,15 +56,21 @@ def build_world(config: RunConfig) -> SimWorld:
     )
 
 
-def build(config: RunConfig, world: SimWorld | None = None, task: Task | None = None) -> Run:
+def build(
+    config: RunConfig,
+    world: SimWorld | None = None,
+    task: Task | None = None,
+    ros_args: Sequence[str] = (),
+) -> Run:
     """Assemble the run of ``config`` (on ``world`` if given; with ``task`` instead of the
-    automatic or GUI pick). Nothing moves."""
+    automatic or GUI pick; ``ros_args``: ROS 2's ``--ros-args``, remappings and params files).
+    Nothing moves."""
     if config.tracker.name not in (PRIVILEGED, MARKER) and config.world != "geometric":
         make_tracker(config.tracker.name)  # an unknown name fails here, before anything moves
     if config.world == "ros":
         return _ros(config, task)
     if config.world == "ros2":
-        return _ros2(config, task)
+        return _ros2(config, task, ros_args)
     world = world or build_world(config)
     close = getattr(world, "close", lambda: None)
     try:
@@ -199,14 +205,17 @@ def _track(
 
 def _node_settings(config: RunConfig, task: Task | None) -> dict:
     """What the ROS 1 and ROS 2 UVS nodes take alike: the arm's joints (0-based), the tracker,
-    the task (given, from ``ros.region`` and the target, or None: the simulated system's)."""
-    if task is None and config.ros.region is not None:
-        task = Task([config.ros.region], config.target)
+    the task (given, from the world's region and the target, or None: the GUI's pick or the
+    simulated system's)."""
+    if task is None and config.region is not None:
+        task = Task([config.region], config.target)
     return {
         "robot_name": config.arm.robot,
         "joints": tuple(j - 1 for j in config.active_joints),
         "tracker": config.tracker.name,
+        "redetect": config.tracker.redetect,
         "depth": config.depth,
+        "gui": config.gui,
         "task": task,
         "stale_after": config.safety.stale_after,
     }
@@ -235,7 +244,6 @@ def _ros(config: RunConfig, task: Task | None) -> Run:
         **_node_settings(config, task),
         wam_namespace=config.ros.wam_namespace,
         camera_namespace=config.ros.camera_namespace,
-        gui=config.gui,
         connect_timeout=config.ros.connect_timeout,
     )
     session = connect(settings)
@@ -249,14 +257,35 @@ def _ros(config: RunConfig, task: Task | None) -> Run:
     return run
 
 
-def _ros2(config: RunConfig, task: Task | None) -> Run:
+def _ros2(config: RunConfig, task: Task | None, ros_args: Sequence[str] = ()) -> Run:
     from uvs.ros2.node import Ros2Settings, connect
 
+    ros2 = config.ros2
+    names = {
+        "joints": ros2.joints,
+        "tf_prefix": ros2.tf_prefix,
+        "velocity": ros2.velocity_controller,
+        "trajectory": ros2.trajectory_controller,
+        "position": ros2.position_controller,
+        "joint_states": ros2.joint_states,
+    }
     settings = Ros2Settings(
         **_node_settings(config, task),
-        preset=config.ros2.preset,
-        camera_namespace=config.ros2.camera_namespace,
-        connect_timeout=config.ros2.connect_timeout,
+        preset=ros2.preset,
+        overrides=names,
+        interface=ros2.controller,
+        camera_namespace=ros2.camera_namespace,
+        connect_timeout=ros2.connect_timeout,
+        ros_args=tuple(ros_args),
+        config=config,
     )
-    session = connect(settings, config.ros2.domain, config.ros2.use_sim_time)
-    return _session_run(config, session, f"over ROS 2, camera {config.ros2.camera_namespace}")
+    session = connect(settings, ros2.domain, ros2.use_sim_time)
+    view = session.view
+    return _session_run(
+        config,
+        session,
+        f"over ROS 2 ({ros2.controller} controller), camera {ros2.camera_namespace}",
+        target=session.target,
+        observers=[session.status] + ([] if view is None else [view]),
+        stop=session.stop,  # the GUI's keys, the status node's services
+    )

@@ -100,6 +100,20 @@ class RecordingConfig(_Strict):
     video: bool = Field(True, description="the annotated camera video (tracked worlds)")
 
 
+def _point_or_corners(region: list[float] | None) -> list[float] | None:
+    if region is not None and len(region) not in (2, 8):
+        raise ValueError("u v, or 4 corners u1 v1 ... u4 v4")
+    return region
+
+
+REGION_HELP = "u v or 4 corners (8 numbers); default: the simulated system's pick"
+# a node-relative ROS name (remapped by a namespace or --ros-args -r), and a namespace that may
+# also be absolute
+RELATIVE_NAME = r"^[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z0-9_]+)*$"
+NAMESPACE = r"^/?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z0-9_]+)*$"
+CONTROLLERS = ("trajectory", "velocity")
+
+
 class RosConfig(_Strict):
     """``world = "ros"``: the WAM and the camera over ROS (``uvs ros servo``'s settings)."""
 
@@ -107,34 +121,68 @@ class RosConfig(_Strict):
     camera_namespace: str = Field(
         "/camera", pattern=r"^/[A-Za-z0-9_/]*$", description="realsense2_camera"
     )
-    region: list[float] | None = Field(
-        None, description="u v or 4 corners (8 numbers); default: the simulated system's pick"
-    )
+    region: list[float] | None = Field(None, description=REGION_HELP)
     real: bool = Field(False, description="a real robot: no simulated pick")
     connect_timeout: float = Field(20.0, gt=0, le=600, description="s")
 
-    @field_validator("region")
-    @classmethod
-    def _point_or_corners(cls, region: list[float] | None) -> list[float] | None:
-        if region is not None and len(region) not in (2, 8):
-            raise ValueError("u v, or 4 corners u1 v1 ... u4 v4")
-        return region
+    _region = field_validator("region")(_point_or_corners)
 
 
 class Ros2Config(_Strict):
-    """``world = "ros2"``: a ros2_control arm and realsense2_camera over ROS 2."""
+    """``world = "ros2"``: a ros2_control arm and realsense2_camera over ROS 2: the lab's names
+    (the preset's by default) and the one controller a run drives."""
 
     preset: str | None = Field(
-        None, description="the controllers and joint names (ur, fr3, panda, kortex, wam7, wam4)"
+        None,
+        description="the controllers and joint names (ur, fr3, panda, kortex, wam7, wam4); "
+        "default: the robot's",
+    )
+    controller: Literal[CONTROLLERS] = Field(  # type: ignore[valid-type]
+        "trajectory",
+        description="the one controller the run drives, exploring and servoing: trajectory "
+        "(short segments that end at rest: the arm stops if uvs dies) or velocity (the forward "
+        "velocity controller, which keeps its last command: it has no timeout)",
+    )
+    joints: list[str] | None = Field(
+        None,
+        min_length=1,
+        description="the arm's joint names in the controllers' order, without tf_prefix; "
+        "default: the preset's",
+    )
+    tf_prefix: str = Field(
+        "", pattern=r"^[A-Za-z0-9_]*$", description="prefixes every joint name (e.g. left_)"
+    )
+    velocity_controller: str | None = Field(
+        None,
+        pattern=RELATIVE_NAME,
+        description="the forward velocity controller (<name>/commands); default: the preset's",
+    )
+    trajectory_controller: str | None = Field(
+        None,
+        pattern=RELATIVE_NAME,
+        description="the joint trajectory controller (<name>/joint_trajectory); default: the "
+        "preset's",
+    )
+    position_controller: str | None = Field(
+        None,
+        pattern=RELATIVE_NAME,
+        description="a forward position controller (<name>/commands) instead of a trajectory "
+        "controller; default: none",
+    )
+    joint_states: str = Field(
+        "joint_states", pattern=RELATIVE_NAME, description="the joint states' topic"
     )
     camera_namespace: str = Field(
-        "/camera/camera", pattern=r"^/[A-Za-z0-9_/]*$", description="realsense2_camera"
+        "/camera/camera", pattern=NAMESPACE, description="realsense2_camera's topics"
     )
+    region: list[float] | None = Field(None, description=REGION_HELP)
     domain: int | None = Field(None, ge=0, le=101, description="ROS_DOMAIN_ID (none: the env's)")
     connect_timeout: float = Field(30.0, gt=0, le=600, description="s")
     use_sim_time: bool = Field(
         False, description="the UVS node on ROS time from /clock (a simulation's, as Gazebo's)"
     )
+
+    _region = field_validator("region")(_point_or_corners)
 
     @field_validator("preset")
     @classmethod
@@ -144,6 +192,16 @@ class Ros2Config(_Strict):
         if preset is not None and preset not in PRESETS:
             raise ValueError(f"one of {', '.join(sorted(PRESETS))}")
         return preset
+
+    @model_validator(mode="after")
+    def _one_position_controller(self) -> Ros2Config:
+        if self.trajectory_controller is not None and self.position_controller is not None:
+            raise ParameterError(
+                "ros2.position_controller",
+                self.position_controller,
+                "none with ros2.trajectory_controller (one of the two)",
+            )
+        return self
 
 
 class RunConfig(_Strict):
@@ -228,17 +286,26 @@ class RunConfig(_Strict):
             )
         if self.tracker.name in (PRIVILEGED, MARKER):
             raise ParameterError("tracker.name", self.tracker.name, "a real tracker with world ros")
-        region = self.ros.region
+        name = "ros2.region" if self.world == "ros2" else "ros.region"
+        region = self.region
         if self.gui and region is not None:
-            raise ParameterError("ros.region", region, "none with gui (--gui picks it)")
+            raise ParameterError(name, region, "none with gui (--gui picks it)")
         if (region is None) != (self.target is None):
             raise ParameterError(
-                "ros.region", region, "ros.region and target together (--region and --target)"
+                name, region, f"{name} and target together (--region and --target)"
             )
-        if self.ros.real and not self.gui and region is None:
+        if self.world == "ros" and self.ros.real and not self.gui and region is None:
+            raise ParameterError(name, region, "--region and --target (or --gui) with ros.real")
+        joints, dof = self.ros2.joints, robot(self.arm.robot).dof
+        if self.world == "ros2" and joints is not None and len(set(joints)) != dof:
             raise ParameterError(
-                "ros.region", region, "--region and --target (or --gui) with ros.real"
+                "ros2.joints", joints, f"{dof} distinct names (the {self.arm.robot}'s)"
             )
+
+    @property
+    def region(self) -> list[float] | None:
+        """The region to track on a ROS world (None: the simulated system's pick or the GUI's)."""
+        return self.ros2.region if self.world == "ros2" else self.ros.region
 
     @property
     def camera_count(self) -> int:

@@ -1,0 +1,173 @@
+"""The UVS node's run status on ROS 2, and the services that stop and pause the run.
+
+``~/status`` (``/uvs_servo/status``; std_msgs/String, latched) carries one JSON object per
+change: ``phase`` (connecting, ready, exploring, then the step's phase: waypoint, convergence,
+waiting, resumed; paused; ended), ``step``, ``error`` (px), ``outcome`` and ``reason`` once the
+run ended. ``~/stop`` (std_srvs/Trigger) requests the run's stop; ``~/pause`` (std_srvs/SetBool)
+pauses (true) or resumes (false) it. Both act only through the run's :class:`PausableStop`, the
+stop signal the servo loop checks before every motion and within velocity steps: a service never
+commands the arm, and the status observer never blocks the loop.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import threading
+from collections.abc import Callable
+from typing import Any
+
+from uvs.control.stop import StopSignal
+
+log = logging.getLogger(__name__)
+
+STATUS_TOPIC, STOP_SERVICE, PAUSE_SERVICE = "~/status", "~/stop", "~/pause"
+POLL = 0.05  # s between two looks at a paused run's signal
+
+
+class PausableStop(StopSignal):
+    """A run's stop signal that also pauses it (thread-safe; set from the services' thread).
+
+    While paused, the loop's check (:attr:`requested`, in the servo thread before every motion
+    and within velocity steps) calls ``halt`` (the arm's stop) and waits until resumed or
+    stopped: a motion under way (one trajectory) ends first. The task window gets
+    :meth:`nonblocking`, which never waits (it is drawn within the arm's waits).
+    """
+
+    def __init__(self, halt: Callable[[], None]):
+        super().__init__()
+        self._halt = halt
+        self._running = threading.Event()
+        self._running.set()
+
+    def pause(self, paused: bool) -> None:
+        if paused:
+            self._running.clear()
+        else:
+            self._running.set()
+
+    @property
+    def paused(self) -> bool:
+        return not self._running.is_set()
+
+    @property
+    def stopping(self) -> bool:
+        """Whether a stop was requested (never waits)."""
+        return super().requested
+
+    @property
+    def requested(self) -> bool:
+        if self.paused and not self.stopping:
+            log.info("paused: the arm holds")
+            self._halt()
+            while not self._running.wait(POLL) and not self.stopping:
+                pass
+            log.info("stopping" if self.stopping else "resumed")
+        return self.stopping
+
+    def nonblocking(self) -> StopSignal:
+        """This signal as a :class:`StopSignal` whose ``requested`` never waits."""
+        return _Nonblocking(self)
+
+
+class _Nonblocking(StopSignal):
+    """A view of a :class:`PausableStop` (its state, not a copy) that never waits."""
+
+    def __init__(self, signal: PausableStop):  # the state is the signal's: no super().__init__
+        self._signal = signal
+
+    def request(self, reason: str) -> None:
+        self._signal.request(reason)
+
+    @property
+    def requested(self) -> bool:
+        return self._signal.stopping
+
+    @property
+    def reason(self) -> str:  # type: ignore[override]
+        return self._signal.reason
+
+
+class RunStatus:
+    """Publishes a run's status on ``node`` and serves its stop and pause (an observer of the
+    servo loop: every hook only publishes)."""
+
+    def __init__(self, node, stop: PausableStop):  # noqa: ANN001 (rclpy Node)
+        from std_msgs.msg import String
+        from std_srvs.srv import SetBool, Trigger
+
+        from uvs.ros2.sim import latched
+
+        self.node, self.stop, self._String = node, stop, String
+        self._lock = threading.Lock()  # one publication or the close at a time
+        self._closed = False
+        self.status: dict[str, Any] = {"phase": "connecting", "step": 0}
+        self._pub = node.create_publisher(String, STATUS_TOPIC, latched())
+        self._services = [
+            node.create_service(Trigger, STOP_SERVICE, self._on_stop),
+            node.create_service(SetBool, PAUSE_SERVICE, self._on_pause),
+        ]
+        self.publish()
+
+    @property
+    def topic(self) -> str:
+        return self._pub.topic_name
+
+    def publish(self, **changes: Any) -> None:
+        """Update the status with ``changes`` and publish it (dropped once closed)."""
+        with self._lock:
+            self.status.update(changes)
+            if not self._closed:
+                self._pub.publish(self._String(data=json.dumps(self.status)))
+
+    def _on_stop(self, _request, response):  # noqa: ANN001, ANN202
+        self.stop.request("the stop service")
+        response.success, response.message = True, f"stopping: {self.stop.reason}"
+        return response
+
+    def _on_pause(self, request, response):  # noqa: ANN001, ANN202
+        if self.stop.stopping:
+            response.success, response.message = False, f"stopping: {self.stop.reason}"
+            return response
+        self.stop.pause(request.data)
+        self.publish(paused=request.data)
+        response.success = True
+        response.message = "paused: the arm holds" if request.data else "resumed"
+        return response
+
+    # the servo loop's observer hooks
+
+    def on_explore(self, record) -> None:  # noqa: ANN001 (ExploreRecord)
+        self.publish(phase="exploring", motion=record.motion, motions=record.motions)
+
+    def on_plan(self, _waypoints, _goal) -> None:  # noqa: ANN001
+        self.publish(phase="servoing")
+
+    def on_step(self, record) -> None:  # noqa: ANN001 (StepRecord)
+        self.publish(phase=record.phase, step=record.step, error=_number(record.image_error))
+
+    def on_end(self, result) -> None:  # noqa: ANN001 (ServoResult)
+        self.publish(
+            phase="ended",
+            step=result.steps,
+            error=_number(result.final_image_error),
+            outcome=result.outcome.name.lower(),
+            reason=result.reason,
+        )
+
+    def close(self) -> None:
+        """Publish nothing more; remove the services and the publisher (before the node)."""
+        with self._lock:
+            self._closed = True
+            for service in self._services:
+                self.node.destroy_service(service)
+            self.node.destroy_publisher(self._pub)
+
+
+def _number(value: float | None) -> float | None:
+    return None if value is None or value != value else round(float(value), 3)
+
+
+def status_of(run: Any) -> RunStatus:
+    """The :class:`RunStatus` among a ROS 2 run's observers (its node is the UVS node)."""
+    return next(o for o in run.observers if isinstance(o, RunStatus))
