@@ -127,6 +127,20 @@ def hermite(s: float, T: float, q0, v0, q1, v1) -> np.ndarray:  # noqa: ANN001
     return h00 * q0 + h10 * T * v0 + h01 * q1 + h11 * T * v1
 
 
+def test_segments_with_accelerations_are_quintic() -> None:
+    """Rest to rest with accelerations given: the minimum-jerk profile 10s^3 - 15s^4 + 6s^5."""
+    from uvs.ros2.sim_trajectory import JointPath, Waypoint
+
+    zero = np.zeros(1)
+    path = JointPath(Waypoint(0.0, zero, zero, zero), [Waypoint(2.0, np.ones(1), zero, zero)])
+    for t in (0.5, 1.0, 1.5):
+        s = t / 2.0
+        q, v = path.at(t)
+        assert q[0] == pytest.approx(10 * s**3 - 15 * s**4 + 6 * s**5)
+        assert v[0] == pytest.approx((30 * s**2 - 60 * s**3 + 30 * s**4) / 2.0)
+    assert path.at(2.5) == (pytest.approx([1.0]), pytest.approx([0.0]))
+
+
 def test_a_trajectory_is_followed_in_its_time_under_load(lab, graph: Graph) -> None:  # noqa: ANN001
     """Two CPU hogs beside it: from rest, a cubic segment to a point with velocities in 1 s, then
     a linear one to a point with positions only at 2 s; the true positions at mid-segment are the
