@@ -257,8 +257,12 @@ def _ros(config: RunConfig, task: Task | None) -> Run:
     return run
 
 
-def _ros2(config: RunConfig, task: Task | None, ros_args: Sequence[str] = ()) -> Run:
-    from uvs.ros2.node import Ros2Settings, connect
+def ros2_settings(  # noqa: ANN201 (Ros2Settings)
+    config: RunConfig, task: Task | None = None, ros_args: Sequence[str] = ()
+):
+    """The ROS 2 UVS node's settings of ``config``: the lab's names (the preset's where not
+    given) and the one controller the run drives."""
+    from uvs.ros2.node import Ros2Settings
 
     ros2 = config.ros2
     names = {
@@ -269,7 +273,7 @@ def _ros2(config: RunConfig, task: Task | None, ros_args: Sequence[str] = ()) ->
         "position": ros2.position_controller,
         "joint_states": ros2.joint_states,
     }
-    settings = Ros2Settings(
+    return Ros2Settings(
         **_node_settings(config, task),
         preset=ros2.preset,
         overrides=names,
@@ -279,7 +283,13 @@ def _ros2(config: RunConfig, task: Task | None, ros_args: Sequence[str] = ()) ->
         ros_args=tuple(ros_args),
         config=config,
     )
-    session = connect(settings, ros2.domain, ros2.use_sim_time)
+
+
+def _ros2(config: RunConfig, task: Task | None, ros_args: Sequence[str]) -> Run:
+    from uvs.ros2.node import connect
+
+    ros2 = config.ros2
+    session = connect(ros2_settings(config, task, ros_args), ros2.domain, ros2.use_sim_time)
     view = session.view
     return _session_run(
         config,
