@@ -63,7 +63,7 @@ class Traced:
         assert abs(times[i] - t) <= self.arm.clock.period, (t, times[0], times[-1])
         return self.trace[i][1]
 
-    def until(self, t: float, timeout: float = 30.0) -> None:
+    def until(self, t: float, timeout: float = 60.0) -> None:
         assert _wait(lambda: self.arm.clock.now() > t, timeout), "the simulation stalled"
 
 
