@@ -38,7 +38,9 @@ from uvs.sim.geometric import SimArm
 WAM = robot("wam7")
 JOINTS = (0, 1, 3)
 ONE_SEGMENT = segments.SEGMENT + segments.RAMP
-LATE = 0.1  # s a message in flight may reach the simulation after it was sent (loaded machine)
+# s of simulated time a message may take to reach the simulation's callback after it was sent
+# (its executor waits for the CPU: 0.18 s seen at a load average of 23 on 2 cores)
+LATE = 0.3
 
 
 class Trace:
@@ -221,10 +223,11 @@ def test_a_trajectory_move_takes_the_time_the_speed_sets(graph: Graph) -> None:
         start_q = arm.joint_positions()
         target = start_q + np.array([0.3, 0.2, 0.25])
         start = trace.now()
-        arm.move_to(target)
+        arm.move_to(target)  # returns within SETTLED of the target, a little before it
         full_delta = np.zeros(WAM.dof)
         full_delta[list(JOINTS)] = target - start_q
         planned = move_time(full_delta, np.asarray(WAM.velocity_limits), 0.25)
+        assert _wait(lambda: trace.now() > start + planned + LATE, 10.0)
         idx = list(JOINTS)
         errors = [(t, np.max(abs(q[idx] - target))) for t, q in trace.samples if t > start]
         arrived = next(t for t, e in errors if e < 1e-6)

@@ -53,7 +53,9 @@ STILL = 1e-2  # rad/s: ... and with joints slower than this
 SETTLE_MARGIN = (2.0, 3.0)  # a move must settle within factor x its planned time + s
 MIN_MOVE_TIME = 0.2  # s: the shortest move planned
 FOLLOW = (0.05, 1.0)  # rad, s: once velocity commands would have moved a joint this far over
-FOLLOWED = 0.25  # at least this long, it must have moved this fraction of it (else: inactive)
+# at least this long, it must have moved this fraction of it, else the controller is inactive
+# (little: a UR's speed scaling or a simulation slower than real time slow it down)
+FOLLOWED = 0.02
 
 
 class StaleData(Fault):
@@ -166,8 +168,7 @@ class Ros2Arm:
             self.close()
             raise
         self.locked = self._full_positions()
-        self._ticked = time.monotonic()  # the stream's last tick
-        self._follow = (np.zeros(self.dof), np.zeros(self.dof), None, self._ticked)
+        self._follow = (np.zeros(self.dof), np.zeros(self.dof), None, time.monotonic())
         self._closed = threading.Event()
         self._streamer = threading.Thread(target=self._streaming, name="uvs-stream", daemon=True)
         self._streamer.start()
@@ -266,9 +267,6 @@ class Ros2Arm:
     def _send_trajectory(self, points: list[segments.Point]) -> None:
         self._pub.publish(segments.message(*self._trajectory, self._names, points))
 
-    def _not_followed(self) -> DriverFault:
-        return DriverFault(f"{self.topic}: is {self.controller} active? ({self._activate})")
-
     def move_to(self, q: np.ndarray, blocking: bool = True) -> None:
         """Move to ``q`` (refused outside the limits) in a time set by :attr:`speed`; if
         blocking, wait until it is there and still, within :data:`SETTLE_MARGIN` of that."""
@@ -348,14 +346,14 @@ class Ros2Arm:
         """Re-send the command that holds, or the next velocity of a move; once the states are
         stale, end the command (zeros to the velocity controller); watch that the arm follows."""
         with self._lock:  # publish under the lock: a stop() is never overtaken
-            then, self._ticked = self._ticked, time.monotonic()
             if self._velocity is None and self._goal is None:
+                self._follow = (*self._follow[:2], None, self._follow[3])  # idle: no travel
                 return
             if (age := self._age()) > self.stale_after:
                 log.error("%s; commands stopped", self._stale(age))
                 self._end()
                 return
-            self._watch_following(self._ticked - then)
+            self._watch_following()
             if self._goal is not None:
                 self._approach(period)
             elif self._velocity is not None:
@@ -383,25 +381,31 @@ class Ros2Arm:
             top = self.speed * self._full_limits
             self._send_velocity(segments.approach(error, self._sent, top, period))
 
-    def _watch_following(self, dt: float) -> None:
+    def _watch_following(self) -> None:
         """After velocity commands worth :data:`FOLLOW` rad on some joints over :data:`FOLLOW`
         s (a message lost to discovery, the states' lag; across commands and stops), one of them
         must have moved :data:`FOLLOWED` of it; else the controller is not active (under the
         lock)."""
         expected, travel, last, since = self._follow
-        now, q = self._ticked, self._state[1]
+        arrived, q, _ = self._state
+        now = time.monotonic()
         commanded = self._sent if self._goal is not None else self._velocity
-        expected = expected + np.abs(commanded) * dt
-        if last is not None:
-            travel = travel + np.abs(q - last)
+        if last is not None:  # over the states' time: a stall counts for neither
+            expected = expected + np.abs(commanded) * (arrived - last[0])
+            travel = travel + np.abs(q - last[1])
         due = expected > FOLLOW[0]
         if np.any(due) and now - since >= FOLLOW[1]:
             if np.all(travel[due] < FOLLOWED * expected[due]):  # one may be at a limit
-                self._fault = self._not_followed()
-                log.error("the arm does not follow the commands: %s", self._fault)
+                self._fault = DriverFault(
+                    f"{self.topic}: the arm moved {np.round(travel[due], 3).tolist()} rad of "
+                    f"the {np.round(expected[due], 3).tolist()} commanded: is "
+                    f"{self.controller} active? ({self._activate}; or the driver's speed "
+                    "scaling near 0, the arm in a protective stop)"
+                )
+                log.error("%s", self._fault)
                 self._end()
             expected, travel, since = np.zeros(self.dof), np.zeros(self.dof), now
-        self._follow = (expected, travel, q, since)
+        self._follow = (expected, travel, (arrived, q), since)
 
     def _end(self) -> None:
         """No command holds any more (under the lock): the velocity controller gets zeros, the
