@@ -30,7 +30,7 @@ COMMANDS = {
     "dynamics": ("uvs.cli.dynamics", "data-driven inverse dynamics of the WAM"),
     "config": ("uvs.cli.config", "the effective run configuration (what --config reads)"),
 }
-# an optional module -> the extras that install it (the first one named first)
+# an optional module -> the extras that install it (any one of them)
 EXTRAS = {
     "cv2": ("headless", "gui"),
     "mujoco": ("sim",),
@@ -126,8 +126,7 @@ def missing_extra(exc: Exception) -> int | None:
     module = (getattr(exc, "name", None) or "").partition(".")[0]
     if not isinstance(exc, ModuleNotFoundError) or module not in EXTRAS:
         return None
-    install = " (or ".join(f"pip install 'uvs-servo[{extra}]'" for extra in EXTRAS[module])
-    install += ")" * (len(EXTRAS[module]) - 1)
+    install = " or ".join(f"pip install 'uvs-servo[{extra}]'" for extra in EXTRAS[module])
     print(f"uvs: this needs {module}, which is not installed: {install}", file=sys.stderr)
     return 2
 
