@@ -109,8 +109,8 @@ class Ros2Arm:
         self.interface = choice("interface", interface, INTERFACES)
         velocity = interface == "velocity"
         if not velocity and controllers.trajectory is None:
-            raise ParameterError(
-                "interface", interface, "'velocity' (these controllers have no trajectory one)"
+            raise ParameterError(  # a forward position controller's commands would jump
+                "interface", interface, "'velocity' (no trajectory controller is named)"
             )
         self._idx = list(self.active_joints)
         self._names = list(controllers.joint_names)
@@ -181,6 +181,11 @@ class Ros2Arm:
     @speed.setter
     def speed(self, value: float) -> None:
         self._speed = in_range("speed", value, 0.0, 1.0, low_open=True)
+
+    def _node_time(self) -> float:
+        """The node's clock (ROS time on use_sim_time), without the followed clock's watchdogs
+        (they take the lock): a velocity move's deadline."""
+        return self.node.get_clock().now().nanoseconds * 1e-9
 
     def _connect(self, timeout: float) -> None:
         """Wait for a usable state and, on ROS time, the clock; then for the controller's
@@ -282,7 +287,7 @@ class Ros2Arm:
                 raise self._fault
             self._velocity = None
             if self.interface == "velocity":
-                self._goal, self._failure = (target, time.monotonic() + bound), None
+                self._goal, self._failure = (target, self._node_time() + bound), None
             else:
                 self._moving = True
                 self._send_trajectory([(duration, target, np.zeros(self.dof))])
@@ -369,7 +374,7 @@ class Ros2Arm:
         if float(np.max(np.abs(error))) < SETTLED and not moving:
             self._goal = None
             self._send_velocity(np.zeros(self.dof))
-        elif time.monotonic() > deadline:
+        elif self._node_time() > deadline:
             self._goal = None
             self._send_velocity(np.zeros(self.dof))
             self._failure = DriverFault(
