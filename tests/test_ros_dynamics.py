@@ -1,6 +1,6 @@
 """``uvs dynamics collect --source ros`` on a simulated wam_node: the set-points reach the arm only
 as the supervisor's steps (at rest at every intermediate point of at most max_step), and the
-dataset holds the motion."""
+dataset holds the motion. Under CPU load, as a busy lab machine."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import missing_dependency
+from cpu_load import cpu_hogs
 from test_ros import RUN_TIMEOUT, STARTUP
 
 from uvs.dynamics.dataset import load_dataset
@@ -41,7 +42,7 @@ def test_collect_over_ros_moves_the_arm_in_supervised_steps(tmp_path: Path) -> N
     from uvs.ros.launch import RosSystem, free_port
 
     out = tmp_path / "wam.json"
-    with RosSystem("127.0.0.1", free_port(), tmp_path / "ros") as system:
+    with cpu_hogs(), RosSystem("127.0.0.1", free_port(), tmp_path / "ros") as system:
         system.env["XDG_CACHE_HOME"] = str(tmp_path / "cache")
         system.start_master()
         system.start_uvs("sim-wam", ["sim-wam", "--physics", "kinematic"])
