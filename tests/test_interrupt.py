@@ -5,6 +5,7 @@ on the machine's speed (every wait is for something the process wrote, with a lo
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import shutil
@@ -110,6 +111,25 @@ def test_sigterm_ends_ros_up_after_its_uvs_node_recorded_the_run(tmp_path: Path)
     assert decoded_frames(folder / "run.mp4") > 0
     stdout = (tmp_path / "stdout.txt").read_text()
     assert f"uvs ros servo: interrupted (SIGINT): the arm stopped, the run is in {folder}" in stdout
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(importlib.util.find_spec("rclpy") is None, reason="no ROS 2 (rclpy)")
+def test_sigint_ends_ros2_up_with_its_run_recorded(tmp_path: Path) -> None:
+    """``uvs ros2 up`` runs its UVS node in the process itself (the sim in a child)."""
+    out = tmp_path / "runs"
+    argv = ["-q", "ros2", "up", "--logs", str(tmp_path / "sim.log"), "--out", str(out)]
+    process = start(argv, tmp_path / "stdout.txt")
+    folder = first_steps(out, process)
+    process.send_signal(signal.SIGINT)
+    err = ended(process)
+    assert process.returncode == 130
+    assert (
+        err[-1] == f"uvs ros2 servo: interrupted (SIGINT): the arm stopped, the run is in {folder}"
+    )
+    summary = json.loads((folder / "summary.json").read_text())
+    assert summary["outcome"] == "stopped" and summary["reason"].endswith(f": {INTERRUPTED}")
+    assert decoded_frames(folder / "run.mp4") > 0
 
 
 def test_a_second_interrupt_exits_at_once(tmp_path: Path) -> None:
