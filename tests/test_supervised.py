@@ -34,6 +34,7 @@ ALLOWED = {
     ("uvs/dynamics/supervised.py", "drive_setpoints", "arm"): "a SafeArm (tested below)",
     ("uvs/dynamics/supervised.py", "stream_fourier", "arm"): "a SafeArm (tested below)",
     ("uvs/experiments/faults.py", "FaultyArm", "self.driver"): "a driver under SafeArm",
+    ("uvs/features/pace.py", "PacedArm", "self.arm"): "a driver (ArmDriver's calls) under SafeArm",
     # the simulated robots' own sides: each drives the model it simulates
     ("uvs/ros/sim_wam_node.py", "SimWamNode", "self.arm"): "the simulated wam_node",
     ("uvs/ros2/sim.py", "SimControl", "self.arm"): "the simulated ros2_control",
