@@ -193,7 +193,7 @@ def test_every_field_is_a_parameter_with_its_type_and_range() -> None:
             out |= leaves(value, f"{prefix}{key}.") if isinstance(value, dict) else {prefix + key}
         return out
 
-    declared = {p.name: p for p in params.parameters()}
+    declared = {p.name: p for p in params.parameters(RunConfig)}
     assert set(declared) == leaves(RunConfig().model_dump())
     alpha, steps = declared["servo.alpha"], declared["servo.max_steps"]
     assert (alpha.kind, alpha.low, alpha.high, alpha.constraints) == ("DOUBLE", 0, 1, "> 0")

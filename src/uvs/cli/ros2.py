@@ -5,6 +5,9 @@ they set them, else loopback only (a Fast DDS profile without multicast); ``--do
 environment's. ``uvs ros2 up`` starts a graph of its own: loopback, a private domain. Arguments
 after ``--ros-args`` (remappings, ``--params-file``, ``-p``) go to rclpy; the servo reads its
 run configuration from the parameters they give ``uvs_servo`` (flags override them).
+
+Long because it is three commands (the sim, the servo, both in a graph of their own) with their
+flags, and the process ``up`` starts and stops.
 """
 
 from __future__ import annotations
@@ -262,6 +265,7 @@ def run_servo(args: argparse.Namespace) -> int:
 
 
 def run_up(args: argparse.Namespace) -> int:
+    from uvs.ros.launch import _die_with_parent
     from uvs.ros2.env import loopback_environment, private_domain, use_loopback
 
     config = _config(args)  # every input checked before anything starts
@@ -283,9 +287,18 @@ def run_up(args: argparse.Namespace) -> int:
     interrupt_on_signals()
     # the sim stays in this session: Linux's autogroup scheduling then shares the CPU between
     # the two as one group (in a session of its own it starved the tracker on a loaded machine);
-    # Ctrl-C reaches both, and both stop cleanly
+    # in a process group of its own, so Ctrl-C reaches only this process: the UVS node ends and
+    # records its run on the running sim, then stop() ends the sim (or, on Linux, this
+    # process's death: _die_with_parent)
     with logs.open("w") as log:
-        sim = subprocess.Popen(argv, env=env, stdout=log, stderr=subprocess.STDOUT)
+        sim = subprocess.Popen(
+            argv,
+            env=env,
+            stdout=log,
+            stderr=subprocess.STDOUT,
+            process_group=0,
+            preexec_fn=_die_with_parent,
+        )
     print(f"uvs ros2 up: sim (PID {sim.pid}) in ROS domain {domain}, log {logs}", flush=True)
     try:
         return serve(config, args.ros_args)

@@ -1,6 +1,7 @@
 """The run configuration as ROS 2 parameters of the UVS node, derived from its pydantic model.
 
-Every field of :class:`~uvs.runs.config.RunConfig` is a parameter named by its dotted path
+Every field of :class:`~uvs.runs.config.RunConfig` (the model is passed in: the wiring's) is a
+parameter named by its dotted path
 (``servo.alpha``, ``ros2.controller``, ...), so a params file lays the sections out as the TOML
 file does (``ros2/uvs_ros2/config/params.yaml``, under ``uvs_servo: ros__parameters:``). Types,
 ranges and descriptions come from the model (:func:`parameters`); a field whose default is none
@@ -43,11 +44,10 @@ class Declared:
     constraints: str = ""
 
 
-def parameters() -> list[Declared]:
-    """Every field of RunConfig as a parameter (sections flattened to dotted names)."""
-    from uvs.runs.config import RunConfig
-
-    return list(_fields(RunConfig, ""))
+def parameters(model: type[BaseModel]) -> list[Declared]:
+    """Every field of ``model`` (the run configuration's, RunConfig) as a parameter, its
+    sections flattened to dotted names."""
+    return list(_fields(model, ""))
 
 
 def _fields(model: type[BaseModel], prefix: str):  # noqa: ANN202 (Iterator[Declared])
@@ -135,7 +135,7 @@ def declare(node, config: BaseModel) -> None:  # noqa: ANN001 (rclpy Node)
     from rclpy.parameter import Parameter
 
     values = config.model_dump(mode="json")
-    for declared in parameters():
+    for declared in parameters(type(config)):
         value = values
         for key in declared.name.split("."):
             value = value[key]

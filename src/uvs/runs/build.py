@@ -3,6 +3,8 @@
 ``build(config) -> Run``; ``Run.execute(observers) -> RunResult`` explores and servos through
 :class:`~uvs.control.servo.Servo`, the same way for the demo, ``uvs servo --config``, the
 experiments, the benches and the ROS node.
+
+Long because every world is assembled here: geometric, MuJoCo, and the ROS 1 and ROS 2 nodes.
 """
 
 from __future__ import annotations
