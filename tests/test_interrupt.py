@@ -25,14 +25,17 @@ from uvs.runs.config import RunConfig
 WAIT = 600.0  # s for the demo to reach its first steps (MuJoCo rendering beside busy processes)
 
 
-def start(argv: list[str], stdout: Path) -> subprocess.Popen:
-    """``uvs argv``, its stdout to a file (read while it runs), its stderr piped."""
+def start(argv: list[str], stdout: Path, session: bool = False) -> subprocess.Popen:
+    """``uvs argv``, its stdout to a file (read while it runs), its stderr piped; with
+    ``session`` in a session of its own, as a terminal starts it (its process group signalled
+    by Ctrl-C)."""
     with stdout.open("w") as file:  # the child keeps its own copy
         return subprocess.Popen(
             [sys.executable, "-m", "uvs.cli.main", *argv],
             stdout=file,
             stderr=subprocess.PIPE,
             text=True,
+            start_new_session=session,
         )
 
 
@@ -115,13 +118,14 @@ def test_sigterm_ends_ros_up_after_its_uvs_node_recorded_the_run(tmp_path: Path)
 
 @pytest.mark.slow
 @pytest.mark.skipif(importlib.util.find_spec("rclpy") is None, reason="no ROS 2 (rclpy)")
-def test_sigint_ends_ros2_up_with_its_run_recorded(tmp_path: Path) -> None:
-    """``uvs ros2 up`` runs its UVS node in the process itself (the sim in a child)."""
+def test_ctrl_c_ends_ros2_up_with_its_run_recorded(tmp_path: Path) -> None:
+    """``uvs ros2 up`` runs its UVS node in the process itself, the sim in a child of the same
+    session: Ctrl-C (SIGINT to the terminal's process group) ends the run on the running sim."""
     out = tmp_path / "runs"
     argv = ["-q", "ros2", "up", "--logs", str(tmp_path / "sim.log"), "--out", str(out)]
-    process = start(argv, tmp_path / "stdout.txt")
+    process = start(argv, tmp_path / "stdout.txt", session=True)
     folder = first_steps(out, process)
-    process.send_signal(signal.SIGINT)
+    os.killpg(process.pid, signal.SIGINT)
     err = ended(process)
     assert process.returncode == 130
     assert (
