@@ -19,6 +19,7 @@ from importlib.metadata import distributions
 from pathlib import Path
 
 import pytest
+from conftest import require
 
 import uvs
 from uvs.cli.main import main
@@ -191,3 +192,16 @@ def test_the_docs_name_shipped_examples_and_existing_benchmarks() -> None:
     benchmarks = (ROOT / "docs" / "benchmarks.md").read_text()
     scripts = set(re.findall(r"bench/(\w+\.py)", benchmarks))
     assert scripts and all((ROOT / "bench" / s).is_file() for s in scripts)
+
+
+@pytest.mark.slow
+def test_the_readmes_python_example_runs_as_written(tmp_path: Path) -> None:
+    require("mujoco")
+    readme = (ROOT / "README.md").read_text()
+    example = re.search(r"## Python API.*?```python\n(.*?)```", readme, re.S).group(1)
+    done = subprocess.run(
+        [sys.executable, "-c", example], cwd=tmp_path, capture_output=True, text=True, timeout=900
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.split()[:2] == ["reached", "reached"]
+    assert len(list((tmp_path / "runs").iterdir())) == 2
