@@ -205,3 +205,15 @@ def test_the_readmes_python_example_runs_as_written(tmp_path: Path) -> None:
     assert done.returncode == 0, done.stderr[-2000:]
     assert done.stdout.split()[:2] == ["reached", "reached"]
     assert len(list((tmp_path / "runs").iterdir())) == 2
+
+
+def test_without_opencv_a_command_names_both_installs() -> None:
+    """The base install has no OpenCV (one of the two extras brings it)."""
+    probe = (
+        "import sys\nsys.modules['cv2'] = None  # as in a base install\n"
+        "from uvs.cli.main import main\nsys.exit(main(['config', 'show']))"
+    )
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True)
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 2 and len(lines) == 1, done.stderr
+    assert "'uvs-servo[headless]'" in lines[0] and "'uvs-servo[gui]'" in lines[0]
