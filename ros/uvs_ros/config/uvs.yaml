@@ -1,5 +1,6 @@
 # The UVS node's run configuration: the sections and keys of uvs's TOML run configuration
-# (examples/wam_3dof_ros.toml, the same values), loaded under /uvs_servo by launch/uvs.launch.
+# (the shipped example wam_3dof_ros, src/uvs/examples/wam_3dof_ros.toml: the same values), loaded
+# under /uvs_servo by launch/uvs.launch.
 # The robot description (joint names, limits, speeds) comes from arm.robot; the topics from
 # ros.wam_namespace and ros.camera_namespace: {wam}/joint_states, {wam}/jnt_vel_cmd,
 # {wam}/joint_move; {camera}/color/image_raw, {camera}/aligned_depth_to_color/image_raw and
