@@ -327,3 +327,24 @@ def test_a_paced_arm_times_each_motion_by_what_the_tracker_saw_of_the_last() -> 
     # together at 0.05 of their limits (0.1, 0.05 rad/s), the command scaled down to fit
     arm.command_velocity(np.array([1.0, 0.05]))
     np.testing.assert_allclose(driver.velocities[-1], [0.1, 0.005])
+
+
+def test_colour_and_depth_images_pair_into_frames_in_order() -> None:
+    """Whichever of a colour and its depth image (stamps within 20 ms) comes second completes
+    the frame; a colour image whose depth never came (a newer depth is here) is dropped."""
+    from uvs.hardware.pairing import FramePairing
+
+    frames = []
+    pairing = FramePairing(lambda stamp, rgb, depth: frames.append((stamp, rgb, depth)))
+    pairing.color(1.0, "c1")
+    pairing.depth(1.01, "d1")  # depth second
+    pairing.depth(2.0, "d2")
+    pairing.color(2.0, "c2")  # colour second
+    pairing.color(3.0, "c3")  # its depth is lost
+    pairing.color(4.0, "c4")
+    assert frames == [(1.0, "c1", "d1"), (2.0, "c2", "d2")]
+    pairing.depth(4.0, "d4")
+    assert frames[2:] == [(4.0, "c4", "d4")] and pairing.unpaired == 1
+    alone = FramePairing(lambda *frame: frames.append(frame), depth=False)
+    alone.color(5.0, "c5")
+    assert frames[-1] == (5.0, "c5", None)

@@ -8,11 +8,14 @@ never comes (a newer depth image being here) is dropped and counted.
 
 from __future__ import annotations
 
+import logging
 import threading
 from collections import deque
 from collections.abc import Callable
 
 import numpy as np
+
+log = logging.getLogger(__name__)
 
 PAIRING = 0.02  # s: colour and depth images with stamps this close are one frame
 KEEP = 60  # images of each kind waiting for their pair (2 s at 30 Hz)
@@ -51,10 +54,19 @@ class FramePairing:
                 if pixels is None:
                     if self._depths and self._depths[-1][0] > stamp + PAIRING:
                         self._colors.popleft()
-                        self.unpaired += 1
+                        self._unpaired(stamp)
                         continue
                     return
                 while self._depths[0][1] is not pixels:
                     self._depths.popleft()
             self._colors.popleft()
             self.on_frame(stamp, rgb, pixels)
+
+    def _unpaired(self, stamp: float) -> None:
+        self.unpaired += 1
+        if self.unpaired in (1, 10, 100) or self.unpaired % 1000 == 0:
+            log.warning(
+                "%d colour images dropped without a depth image (the last stamped %.3f s)",
+                self.unpaired,
+                stamp,
+            )

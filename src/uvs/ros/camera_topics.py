@@ -185,11 +185,6 @@ class RosCamera:
             self.intrinsics = intrinsics
             self._lock.notify_all()
 
-    @property
-    def unpaired(self) -> int:
-        """Colour images dropped without a depth image."""
-        return self._pairing.unpaired
-
     def check(self) -> None:
         """:class:`StaleFrames` if the newest frame is stamped over ``stale_after`` s ago."""
         stamp_age(self, self._frame.stamp, self.refused.note())

@@ -182,11 +182,6 @@ class Ros2Camera:
                     f"no frames on {self.topic} within {timeout} s{self.refused.note()}"
                 )
 
-    @property
-    def unpaired(self) -> int:
-        """Colour images dropped without a depth image."""
-        return self._pairing.unpaired
-
     def now(self) -> float:
         """The node clock's time (s): ROS time on ``use_sim_time``, else the system clock."""
         return self.node.get_clock().now().nanoseconds * 1e-9
