@@ -307,12 +307,14 @@ def test_status_topic_and_the_stop_and_pause_services(graph: Graph) -> None:
         loop = threading.Thread(target=lambda: checked.append(stop.requested), name="loop")
         loop.start()
         assert _wait(lambda: halts == ["loop"], 5.0)  # the arm halted, in the loop's thread
+        assert _wait(lambda: heard[-1]["held"] and heard[-1]["paused"], 5.0)
         time.sleep(0.2)
         assert loop.is_alive() and not checked  # it waits while paused
         assert not stop.nonblocking().requested  # the window's view never waits
         _call(probe, SetBool, "/uvs_servo_status/pause", SetBool.Request(data=False))
         loop.join(5.0)
         assert checked == [False]
+        assert _wait(lambda: not heard[-1]["held"], 5.0)
 
         _call(probe, SetBool, "/uvs_servo_status/pause", SetBool.Request(data=True))
         loop = threading.Thread(target=lambda: checked.append(stop.requested))
@@ -461,3 +463,93 @@ def test_the_launch_file_declares_its_arguments_and_passes_the_given_ones() -> N
         "velocity",
         "left_",
     )
+
+
+# the GUI pick and the services in a run
+
+
+@pytest.mark.slow
+def test_servo_gui_picks_on_ros2_and_the_pause_service_holds_the_arm(
+    graph: Graph, xvfb_display: str, tmp_path: Path
+) -> None:
+    """``uvs ros2 servo --gui`` on the simulated system: the user picks the cube face's corners
+    and the target in the window (as on ROS 1); during the run /uvs_servo/pause makes the loop
+    hold the arm still (no step meanwhile) until resumed, and /uvs_servo/stop ends the run as
+    stopped, recorded."""
+    import shutil
+    import subprocess
+    import sys
+
+    from conftest import require
+    from test_gui import Xdo, wait_for
+
+    require("mujoco")
+    if shutil.which("xdotool") is None:  # pragma: no cover
+        missing_dependency("xdotool, to drive the window (Debian xdotool)")
+    from uvs.ros2.controllers import preset
+    from uvs.ros2.sim import latched
+    from uvs.ros2.sim_mujoco import MujocoSystem
+    from uvs.runs.build import demo_world
+
+    world, task = demo_world(0)
+    corners, goal = task.regions[0], task.goal
+    system = MujocoSystem(graph.node("gui_sim"), world, task, preset("wam7"), sim_time=True)
+    states, statuses = [], []
+    probe = graph.node("gui_probe")
+    probe.create_subscription(
+        JointState, "/joint_states", lambda m: states.append((time.monotonic(), m.position)), 10
+    )
+    probe.create_subscription(
+        String, "/uvs_servo/status", lambda m: statuses.append(json.loads(m.data)), latched()
+    )
+
+    def moved(start: float, end: float) -> float:
+        window = np.array([q for t, q in list(states) if start <= t <= end])
+        return float(np.abs(window - window[0]).max()) if len(window) > 1 else 0.0
+
+    def status(key: str, value: object) -> bool:
+        return bool(statuses) and statuses[-1].get(key) == value
+
+    log = tmp_path / "servo.out"
+    system.start()
+    env = {**os.environ, "DISPLAY": xvfb_display, "QT_QPA_PLATFORM": "xcb"}
+    argv = [sys.executable, "-m", "uvs.cli.ros2", "servo", "--gui", "--no-depth", "--sim-time"]
+    argv += ["--domain", str(graph.context.get_domain_id()), "--mode", "position"]
+    argv += ["--out", str(tmp_path / "runs"), "--max-steps", "60"]
+    try:
+        with log.open("w") as out:
+            servo = subprocess.Popen(
+                argv, env={**env, "XDG_CACHE_HOME": str(tmp_path / "cache")}, stdout=out
+            )
+        try:
+            x = Xdo(xvfb_display, "uvs ros2 servo: camera /camera/camera")
+            x.id  # noqa: B018 (waits until the window is mapped)
+            x.key_taken("c")
+            for corner in corners:
+                x.click_taken(*corner)
+            x.click_taken(*goal[:2])
+            x.key_taken("Return")
+            wait_for(lambda: status("phase", "waypoint"), 300.0)  # explored, servoing
+            assert _call(probe, SetBool, "/uvs_servo/pause", SetBool.Request(data=True)).success
+            wait_for(lambda: status("held", True), 120.0)  # after the motion under way
+            held, step = time.monotonic(), statuses[-1]["step"]
+            time.sleep(3.0)
+            assert moved(held, time.monotonic()) < 2e-3  # the arm held still
+            assert statuses[-1]["step"] == step
+            assert _call(probe, SetBool, "/uvs_servo/pause", SetBool.Request(data=False)).success
+            wait_for(lambda: statuses[-1]["step"] > step, 120.0)  # it went on
+            assert _call(probe, Trigger, "/uvs_servo/stop", Trigger.Request()).success
+            servo.wait(timeout=120.0)
+        finally:
+            if servo.poll() is None:
+                servo.kill()
+                servo.wait()
+    finally:
+        system.close()
+    text = log.read_text()
+    assert "Traceback" not in text, text[-3000:]
+    (folder,) = (tmp_path / "runs").iterdir()
+    summary = json.loads((folder / "summary.json").read_text())
+    assert summary["outcome"] == "stopped" and "the stop service" in summary["reason"], summary
+    wait_for(lambda: status("phase", "ended"), 10.0)
+    assert statuses[-1]["outcome"] == "stopped"

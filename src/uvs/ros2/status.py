@@ -1,11 +1,12 @@
 """The UVS node's run status on ROS 2, and the services that stop and pause the run.
 
 ``~/status`` (``/uvs_servo/status``; std_msgs/String, latched) carries one JSON object per
-change: ``phase`` (connecting, ready, exploring, then the step's phase: waypoint, convergence,
-waiting, resumed; paused; ended), ``step``, ``error`` (px), ``outcome`` and ``reason`` once the
-run ended. ``~/stop`` (std_srvs/Trigger) requests the run's stop; ``~/pause`` (std_srvs/SetBool)
-pauses (true) or resumes (false) it. Both act only through the run's :class:`PausableStop`, the
-stop signal the servo loop checks before every motion and within velocity steps: a service never
+change: ``phase`` (connecting, ready, exploring, servoing, then the step's phase: waypoint,
+convergence, waiting, resumed; ended), ``step``, ``error`` (px), ``paused`` (asked) and
+``held`` (the loop holds the arm), ``outcome`` and ``reason`` once the run ended.
+``~/stop`` (std_srvs/Trigger) requests the run's stop; ``~/pause`` (std_srvs/SetBool) pauses
+(true) or resumes (false) it. Both act only through the run's :class:`PausableStop`, the stop
+signal the servo loop checks before every motion and within velocity steps: a service never
 commands the arm, and the status observer never blocks the loop.
 """
 
@@ -30,13 +31,15 @@ class PausableStop(StopSignal):
 
     While paused, the loop's check (:attr:`requested`, in the servo thread before every motion
     and within velocity steps) calls ``halt`` (the arm's stop) and waits until resumed or
-    stopped: a motion under way (one trajectory) ends first. The task window gets
-    :meth:`nonblocking`, which never waits (it is drawn within the arm's waits).
+    stopped: a motion under way (one trajectory) ends first. ``on_hold(True)`` is called when
+    the wait begins, ``on_hold(False)`` when it ends. The task window gets :meth:`nonblocking`,
+    which never waits (it is drawn within the arm's waits).
     """
 
     def __init__(self, halt: Callable[[], None]):
         super().__init__()
         self._halt = halt
+        self.on_hold: Callable[[bool], None] = lambda _held: None
         self._running = threading.Event()
         self._running.set()
 
@@ -60,9 +63,11 @@ class PausableStop(StopSignal):
         if self.paused and not self.stopping:
             log.info("paused: the arm holds")
             self._halt()
+            self.on_hold(True)
             while not self._running.wait(POLL) and not self.stopping:
                 pass
             log.info("stopping" if self.stopping else "resumed")
+            self.on_hold(False)
         return self.stopping
 
     def nonblocking(self) -> StopSignal:
@@ -101,7 +106,8 @@ class RunStatus:
         self.node, self.stop, self._String = node, stop, String
         self._lock = threading.Lock()  # one publication or the close at a time
         self._closed = False
-        self.status: dict[str, Any] = {"phase": "connecting", "step": 0}
+        self.status: dict[str, Any] = {"phase": "connecting", "step": 0, "held": False}
+        stop.on_hold = lambda held: self.publish(held=held)
         self._pub = node.create_publisher(String, STATUS_TOPIC, latched())
         self._services = [
             node.create_service(Trigger, STOP_SERVICE, self._on_stop),
