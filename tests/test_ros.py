@@ -610,6 +610,37 @@ def test_ros_camera_hands_every_frame_to_its_listeners_in_order(ros_node: None) 
     assert camera.read().rgb[0, 0, 0] == 10  # read: the newest
 
 
+def test_ros_frames_taken_long_ago_are_stale_though_they_keep_arriving(ros_node: None) -> None:
+    """A frame's age is ROS time now minus its stamp, not the time since it arrived: frames
+    stamped 1 s before they go out are stale however fresh their arrival."""
+    import threading
+
+    from uvs.geometry import Intrinsics
+    from uvs.protocols import Frame
+    from uvs.ros.camera_topics import CameraPublisher, RosCamera, StaleFrames
+
+    publisher = CameraPublisher("/late")
+    intrinsics = Intrinsics(100.0, 100.0, 31.5, 23.5, 64, 48)
+    frame = Frame(np.zeros((48, 64, 3), np.uint8), None, 0.0, intrinsics)
+    running = threading.Event()
+    running.set()
+
+    def pump() -> None:
+        while running.is_set():
+            publisher.publish(frame, time.time() - 1.0)
+            time.sleep(1 / 30)
+
+    thread = threading.Thread(target=pump)
+    thread.start()
+    try:
+        camera = RosCamera("/late", depth=False, timeout=10.0)
+        with pytest.raises(StaleFrames, match=r"is 1\.\d\d s old \(limit 0\.5 s\)"):
+            camera.read()
+    finally:
+        running.clear()
+        thread.join()
+
+
 class _SlowTracker:
     """A point tracker that takes ``seconds`` per frame (a machine too slow for the frame rate)
     and notes the number each frame carries in its pixels."""

@@ -274,6 +274,35 @@ def test_a_best_effort_camera_is_tracked_in_order_and_measured_after_the_call(gr
     assert 0 < report["lag_median"] <= report["lag_max"]
 
 
+def test_frames_taken_long_ago_are_stale_though_they_keep_arriving(graph: Graph) -> None:
+    """A frame's age is the node clock's now minus its stamp, not the time since it arrived:
+    frames stamped 1 s before they go out are stale however fresh their arrival."""
+    from uvs.features.live import StaleFrames
+    from uvs.ros2.camera import CameraPublisher, Ros2Camera
+
+    publisher = CameraPublisher(graph.node("late_camera"), "/late")
+    numbered, running = _Numbered(), threading.Event()
+    running.set()
+
+    def pump() -> None:
+        while running.is_set():
+            publisher.publish(numbered.frame(1), time.time() - 1.0)
+            time.sleep(1 / 30)
+
+    thread = threading.Thread(target=pump)
+    thread.start()
+    try:
+        camera = Ros2Camera(graph.node("late_uvs"), "/late", depth=False, timeout=10.0)
+        try:
+            with pytest.raises(StaleFrames, match=r"is 1\.\d\d s old \(limit 0\.5 s\)"):
+                camera.read()
+        finally:
+            camera.close()
+    finally:
+        running.clear()
+        thread.join()
+
+
 def test_a_dead_camera_is_stale_within_the_limit_and_a_period_of_its_last_stamp(
     graph: Graph,
 ) -> None:
