@@ -348,3 +348,12 @@ def test_colour_and_depth_images_pair_into_frames_in_order() -> None:
     alone = FramePairing(lambda *frame: frames.append(frame), depth=False)
     alone.color(5.0, "c5")
     assert frames[-1] == (5.0, "c5", None)
+
+
+def test_a_frame_stamped_before_the_last_tracked_one_is_skipped(started) -> None:  # noqa: ANN001
+    camera, tracker, features = started()
+    for n, stamp in ((1, 0.1), (2, 0.05), (3, 0.2)):
+        camera.time = stamp
+        camera.push(n, stamp)
+    assert _until(lambda: tracker.seen == [1, 3])
+    assert features.report()["frames_skipped"] == 1

@@ -141,11 +141,15 @@ class LiveFeatures:
 
     def _next(self) -> Frame | None:
         """The oldest queued frame not yet tracked, or the newest when the oldest is over
-        ``max_backlog`` s behind it; None if none came within 0.1 s."""
+        ``max_backlog`` s behind it; None if none came within 0.1 s. A frame stamped no later
+        than the last tracked one (another publisher, a clock that jumped back) is skipped."""
         with self._queued:
             if not self._queued.wait_for(lambda: self._queue or self._stop.is_set(), 0.1):
                 return None
             queue = self._queue
+            while queue and queue[0].stamp <= self._stamp:  # out of order: not after the last
+                queue.popleft()
+                self.skipped += 1
             if not queue or self._stop.is_set():
                 return None
             if queue[-1].stamp - queue[0].stamp > self.max_backlog:
