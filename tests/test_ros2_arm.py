@@ -238,12 +238,8 @@ def test_a_wrong_or_inactive_controller_is_named_with_how_to_activate_it(graph: 
     """The lab runs the other controller: the client says which one it needed active and how;
     a controller nobody runs is refused at connection."""
     with lab(graph, "trajectory", "velocity", "wrong_velocity") as (sim, _trace, arm):
-        arm.command_velocity(np.array([0.2, 0.0, 0.0]))
-        with pytest.raises(DriverFault) as fault:
-            deadline = time.monotonic() + 10.0
-            while time.monotonic() < deadline:
-                arm.command_velocity(np.array([0.2, 0.0, 0.0]))
-                time.sleep(0.02)
+        with pytest.raises(DriverFault, match="no arrival") as fault:
+            arm.move_to(arm.joint_positions() + 0.05)
         message = str(fault.value)
         assert "is forward_velocity_controller active?" in message
         assert (

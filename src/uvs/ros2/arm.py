@@ -12,8 +12,10 @@ zeros once its joint states are older than ``stale_after``, but nothing stops th
 process dies: a warning says so when the arm is created. Commands go out from a thread of the
 client's own at ``rate`` Hz of wall time, not an rclpy timer (every executor wake costs the
 process Python under the GIL, which the servo thread's wake-ups then wait on). A controller that
-is not there or does not move the arm is a :class:`DriverFault` naming it and the command that
-activates it. Every wait is bounded; every failure is a :class:`~uvs.errors.Fault`.
+is not there (nothing subscribes to its topic) or does not bring a move to its target (loaded
+but inactive: exploration moves before any velocity step) is a :class:`DriverFault` naming it
+and the command that activates it. Every wait is bounded; every failure is a
+:class:`~uvs.errors.Fault`.
 
 Joint states (``controllers.joint_states``, picked by name, in any order; other joints ignored)
 are the newest received (:class:`~uvs.ros2.polled.Polled`); their age counts from their
@@ -52,10 +54,6 @@ SETTLED = 2e-3  # rad: a move is done within this of its target
 STILL = 1e-2  # rad/s: ... and with joints slower than this
 SETTLE_MARGIN = (2.0, 3.0)  # a move must settle within factor x its planned time + s
 MIN_MOVE_TIME = 0.2  # s: the shortest move planned
-FOLLOW = (0.05, 1.0)  # rad, s: once velocity commands would have moved a joint this far over
-# at least this long, it must have moved this fraction of it, else the controller is inactive
-# (little: a UR's speed scaling or a simulation slower than real time slow it down)
-FOLLOWED = 0.02
 
 
 class StaleData(Fault):
@@ -148,7 +146,6 @@ class Ros2Arm:
         self._sent = np.zeros(self.dof)  # velocity interface: the last velocity sent
         self._moving = False  # trajectory interface: a move may be under way
         self._failure: DriverFault | None = None  # a move's (velocity interface)
-        self._fault: DriverFault | None = None  # the controller does not follow: sticky
         self.refused = inputs.Refusals(controllers.joint_states)
         self._states = Polled(node, JointState, controllers.joint_states)
         kind = Float64MultiArray if velocity else JointTrajectory
@@ -168,7 +165,6 @@ class Ros2Arm:
             self.close()
             raise
         self.locked = self._full_positions()
-        self._follow = (np.zeros(self.dof), np.zeros(self.dof), None, time.monotonic())
         self._closed = threading.Event()
         self._streamer = threading.Thread(target=self._streaming, name="uvs-stream", daemon=True)
         self._streamer.start()
@@ -242,12 +238,15 @@ class Ros2Arm:
         )
 
     def _now_state(self) -> tuple[np.ndarray, np.ndarray]:
-        """Where the arm is now and its velocity, from the newest state moved on by its age
-        (under the lock; the velocity is the command's when the states carry none)."""
+        """Where the arm is now and its velocity, from the newest state moved on by its age, at
+        most one period (under the lock; the velocity is the command's when the states carry
+        none). The age is wall time and the arm may move on ROS time, slower (a simulation):
+        moving an old state on by all of it would send a segment ahead of the arm, which the
+        controller then jumps to."""
         arrived, q, qdot = self._state
         if qdot is None:
             qdot = np.zeros(self.dof) if self._velocity is None else self._velocity
-        return q + qdot * (time.monotonic() - arrived), qdot
+        return q + qdot * min(time.monotonic() - arrived, 1.0 / self.rate), qdot
 
     def _full_positions(self) -> np.ndarray:
         with self._lock:
@@ -283,8 +282,6 @@ class Ros2Arm:
         factor, margin = SETTLE_MARGIN
         bound = factor * duration + margin
         with self._lock:
-            if self._fault is not None:
-                raise self._fault
             self._velocity = None
             if self.interface == "velocity":
                 self._goal, self._failure = (target, self._node_time() + bound), None
@@ -322,9 +319,6 @@ class Ros2Arm:
             qdot = np.clip(qdot, -self.limits.velocity, self.limits.velocity)
         full = self._expand("qdot", qdot, np.zeros(self.dof))
         with self._lock:
-            if self._fault is not None:
-                self._end()
-                raise self._fault
             if (age := self._age()) > self.stale_after:
                 self._end()
                 raise self._stale(age)
@@ -349,16 +343,14 @@ class Ros2Arm:
 
     def _tick(self, period: float) -> None:
         """Re-send the command that holds, or the next velocity of a move; once the states are
-        stale, end the command (zeros to the velocity controller); watch that the arm follows."""
+        stale, end the command (zeros to the velocity controller)."""
         with self._lock:  # publish under the lock: a stop() is never overtaken
             if self._velocity is None and self._goal is None:
-                self._follow = (*self._follow[:2], None, self._follow[3])  # idle: no travel
                 return
             if (age := self._age()) > self.stale_after:
                 log.error("%s; commands stopped", self._stale(age))
                 self._end()
                 return
-            self._watch_following()
             if self._goal is not None:
                 self._approach(period)
             elif self._velocity is not None:
@@ -385,32 +377,6 @@ class Ros2Arm:
         else:
             top = self.speed * self._full_limits
             self._send_velocity(segments.approach(error, self._sent, top, period))
-
-    def _watch_following(self) -> None:
-        """After velocity commands worth :data:`FOLLOW` rad on some joints over :data:`FOLLOW`
-        s (a message lost to discovery, the states' lag; across commands and stops), one of them
-        must have moved :data:`FOLLOWED` of it; else the controller is not active (under the
-        lock)."""
-        expected, travel, last, since = self._follow
-        arrived, q, _ = self._state
-        now = time.monotonic()
-        commanded = self._sent if self._goal is not None else self._velocity
-        if last is not None:  # over the states' time: a stall counts for neither
-            expected = expected + np.abs(commanded) * (arrived - last[0])
-            travel = travel + np.abs(q - last[1])
-        due = expected > FOLLOW[0]
-        if np.any(due) and now - since >= FOLLOW[1]:
-            if np.all(travel[due] < FOLLOWED * expected[due]):  # one may be at a limit
-                self._fault = DriverFault(
-                    f"{self.topic}: the arm moved {np.round(travel[due], 3).tolist()} rad of "
-                    f"the {np.round(expected[due], 3).tolist()} commanded: is "
-                    f"{self.controller} active? ({self._activate}; or the driver's speed "
-                    "scaling near 0, the arm in a protective stop)"
-                )
-                log.error("%s", self._fault)
-                self._end()
-            expected, travel, since = np.zeros(self.dof), np.zeros(self.dof), now
-        self._follow = (expected, travel, (arrived, q), since)
 
     def _end(self) -> None:
         """No command holds any more (under the lock): the velocity controller gets zeros, the
