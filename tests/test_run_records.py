@@ -123,3 +123,26 @@ def test_without_git_the_commit_is_absent_and_nothing_fails(monkeypatch: pytest.
     assert found["uvs_version"] == uvs.__version__
     assert "commit_dirty" not in found
     assert found.get("commit") == provenance._installed_commit()  # only what pip recorded
+
+
+def test_the_summary_has_the_live_features_frame_report(tmp_path: Path):
+    """A feature source with a ``report()`` (uvs.features.live: frames received, tracked,
+    skipped, lag) has it in summary.json."""
+    frames = {"frames_received": 9, "frames_tracked": 8, "frames_skipped": 1}
+
+    class Reporting:
+        def __init__(self, source):  # noqa: ANN001
+            self.source, self.size = source, source.size
+
+        def measure(self) -> np.ndarray:
+            return self.source.measure()
+
+        def report(self) -> dict:
+            return frames
+
+    config = RunConfig.model_validate({"world": "geometric", "servo": {"max_steps": 2}})
+    with build(config) as run:
+        run.source = Reporting(run.source)
+        summary = record(run, tmp_path)
+    assert summary["frames"] == frames
+    assert json.loads((tmp_path / "summary.json").read_text())["frames"] == frames

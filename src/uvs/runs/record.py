@@ -90,6 +90,9 @@ def summary_of(run: Run, result: RunResult, started: str) -> dict[str, Any]:
     }
     if result.true_errors is not None:
         summary["true_final_error_px"], summary["true_final_depth_error_m"] = result.true_errors
+    frames = getattr(run.source, "report", None)  # live features: frames tracked, skipped, lag
+    if frames is not None:
+        summary["frames"] = frames()
     return summary
 
 
