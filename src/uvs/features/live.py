@@ -263,7 +263,10 @@ class LiveFeatures:
         }
 
     def close(self) -> None:
-        """Stop tracking (the thread ends within 2 s) and leave the camera's listeners."""
+        """Stop tracking (the thread ends within 2 s), leave the camera's listeners and log the
+        :meth:`report` (a warning if frames were skipped)."""
+        if self._stop.is_set():
+            return
         self._stop.set()
         with self._queued:
             self._queued.notify_all()
@@ -271,10 +274,18 @@ class LiveFeatures:
             self.camera.listeners.remove(self._on_frame)
         if self._thread.is_alive():
             self._thread.join(timeout=2.0)
-        if self.skipped:
-            log.warning(
-                "the tracker skipped %d of %d frames of %s",
-                self.skipped,
-                self.received,
-                self.camera.topic,
-            )
+        r = self.report()
+        log.log(
+            logging.WARNING if r["frames_skipped"] else logging.INFO,
+            "tracked %d of %d frames of %s (skipped %d), lag from the stamp median %s s, max %s s",
+            r["frames_tracked"],
+            r["frames_received"],
+            self.camera.topic,
+            r["frames_skipped"],
+            _seconds(r["lag_median"]),
+            _seconds(r["lag_max"]),
+        )
+
+
+def _seconds(value: float | None) -> str:
+    return "-" if value is None else f"{value:.3f}"
