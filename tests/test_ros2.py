@@ -401,9 +401,9 @@ def test_uvs_ros2_servo_records_its_run_folder_and_publishes_the_overlay(
     graph: Graph, tmp_path: Path
 ) -> None:
     """``uvs ros2 servo --out`` on the simulated system (on its /clock: a loaded machine renders
-    it slower than real time; trajectories to the active trajectory controller): the run folder agrees with the run (a step budget of 3), the
-    overlay arrives as images of the camera's size, the status topic ends with the outcome, and
-    no traceback is printed at shutdown."""
+    it slower than real time; trajectories to the active trajectory controller): the run folder
+    agrees with the run (a step budget of 3), the overlay arrives as images of the camera's
+    size, the status topic ends with the outcome, and no traceback is printed at shutdown."""
     require("mujoco")
     from std_msgs.msg import String
 
