@@ -330,8 +330,7 @@ class Ros2Arm:
         if self.interface == "velocity":
             self._send_velocity(self._velocity)
         else:
-            q, _ = self._now_state()
-            self._send_trajectory(segments.velocity_segment(q, self._velocity))
+            self._send_trajectory(segments.velocity_segment(*self._now_state(), self._velocity))
 
     def _streaming(self) -> None:
         period = 1.0 / self.rate
