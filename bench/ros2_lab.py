@@ -8,8 +8,11 @@ Quick check: .venv/bin/python bench/ros2_lab.py --robots ur5e --runs 2 --load 0
 
 Each run starts the lab and the servo as two processes (as ``uvs ros2 up`` does) in a private
 ROS domain on loopback: ``uvs ros2 sim --robot R --seed S --active-controller C --image-qos Q
---real-time`` (wall-clock pace: a lab's arm does not wait for its clients) and ``uvs ros2 servo
---robot R --seed S --set ros2.controller=C --out DIR`` (the lab's latched pick is the task). This
+--real-time`` (``--pace real-time``, the default: wall-clock pace, as a lab's arm does not wait
+for its clients; a loaded machine makes the lab itself drop frames) or ``--sim-time``
+(``--pace sim-time``: every frame, on the lab's /clock, the servo with ``--sim-time``; times are
+then simulated seconds) and ``uvs ros2 servo --robot R --seed S --set ros2.controller=C --out
+DIR`` (the lab's latched pick is the task). This
 process listens to the lab's ``joint_states`` (the simulated arm's true state) and the colour
 camera_info (each frame's stamp). Per (robot, load), ``--runs`` reaches (seeds 0..N-1) and
 ``--runs`` camera-loss runs (the same seeds):
@@ -130,9 +133,9 @@ class Truth:
         return float(self._layout.image_error(self._goal - self._truth.true_features(q)))
 
     def max_frame_gap(self, since: float) -> float | None:
-        """The longest gap (s) between frames stamped after ``since`` (system clock)."""
+        """The longest gap (s) between frames stamped from ``since`` on."""
         with self.lock:
-            stamps = [t for t in self.frames if t > since]
+            stamps = [t for t in self.frames if t >= since]
         return float(np.max(np.diff(stamps))) if len(stamps) > 1 else None
 
     def moving_since(self) -> float | None:
@@ -205,10 +208,12 @@ def one_run(args: argparse.Namespace, robot: str, load: int, kind: str, seed: in
     env = {**os.environ, **loopback_environment(domain)}
     env.pop("ROS_LOCALHOST_ONLY", None)
     ros2 = [sys.executable, "-m", "uvs.cli.ros2"]
-    lab = [*ros2, "sim", "--robot", robot, "--seed", str(seed), "--real-time"]
+    pace = ["--real-time"] if args.pace == "real-time" else ["--sim-time"]
+    lab = [*ros2, "sim", "--robot", robot, "--seed", str(seed), *pace]
     lab += ["--active-controller", args.controller, "--image-qos", args.image_qos]
     servo = [*ros2, "servo", "--robot", robot, "--seed", str(seed), "--domain", str(domain)]
     servo += ["--set", f"ros2.controller={args.controller}", "--out", str(home / "runs")]
+    servo += [] if args.pace == "real-time" else ["--sim-time"]
     with graph:
         truth = Truth(node, robot, seed)
         switch = node.create_publisher(Bool, CAMERA_SWITCH_TOPIC, 10)
@@ -219,7 +224,7 @@ def one_run(args: argparse.Namespace, robot: str, load: int, kind: str, seed: in
             if not wait(lambda: truth.states and truth.frames, START_TIMEOUT):
                 record.reason = f"the lab did not start within {START_TIMEOUT:g} s (sim.log)"
                 return record
-            record.start_px, servo_started = truth.error(truth.states[-1][1]), time.time()
+            record.start_px, servo_started = truth.error(truth.states[-1][1]), truth.frames[-1]
             with (home / "servo.log").open("w") as log:
                 client = subprocess.Popen(servo, env=env, stdout=log, stderr=subprocess.STDOUT)
             if kind == "loss":
@@ -320,6 +325,13 @@ def main() -> None:
     parser.add_argument("--load", type=int, nargs="+", default=[0, 2], help="CPU hogs beside")
     parser.add_argument("--controller", choices=("trajectory", "velocity"), default="trajectory")
     parser.add_argument("--image-qos", choices=("reliable", "best_effort"), default="best_effort")
+    parser.add_argument(
+        "--pace",
+        choices=("real-time", "sim-time"),
+        default="real-time",
+        help="the lab at wall-clock pace (dropping frames it cannot render in time), or on its "
+        "own /clock with every frame (the servo on --sim-time, as uvs ros2 up)",
+    )
     parser.add_argument("--loss-after", type=float, default=3.0, help="s after the arm moves")
     parser.add_argument("--timeout", type=float, default=300.0, help="s for one servo run")
     parser.add_argument("--out", type=Path, default=None, help="default: a temp folder")

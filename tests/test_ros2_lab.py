@@ -189,20 +189,21 @@ def test_a_new_trajectory_replaces_the_running_one_from_where_the_arm_is(
     assert max(q[0] for _, q in arm.trace) < far[0] - 0.1
 
 
-def test_an_empty_trajectory_holds_where_the_arm_is(lab, graph: Graph) -> None:  # noqa: ANN001
-    arm, _sim = lab
+def test_an_empty_trajectory_is_refused_and_the_running_one_goes_on(lab, graph: Graph) -> None:  # noqa: ANN001
+    """As ros2_controllers' (Humble on): "Empty trajectory received." is a refusal, not a stop."""
+    arm, sim = lab
     q0 = arm.joint_positions()
+    goal = q0 + np.array([0.3, 0, 0, 0, 0, 0, 0])
     pub = publisher(graph, JointTrajectory, TRAJECTORY)
-    pub.publish(trajectory(point(3.0, q0 + np.array([0.6, 0, 0, 0, 0, 0, 0]))))
+    pub.publish(trajectory(point(1.0, goal, 0 * goal)))
     assert _wait(lambda: arm.follows, 10.0)
-    arm.until(arm.follows[0] + 0.5)
+    arm.until(arm.follows[0] + 0.3)
     pub.publish(trajectory())
-    assert _wait(lambda: arm.stops, 10.0)
-    (t1,) = arm.stops
-    arm.until(t1 + 1.0)
-    held = arm.at(t1 + 0.01)
-    assert held[0] - q0[0] > 0.05  # it had moved
-    np.testing.assert_array_equal(arm.joint_positions(), held)
+    assert _wait(lambda: sim.refused.count == 1, 10.0)
+    assert "empty trajectory" in sim.refused.last
+    arm.until(arm.follows[0] + 1.2)
+    np.testing.assert_allclose(arm.joint_positions(), goal, atol=1e-9)
+    assert len(arm.follows) == 1 and not arm.stops
 
 
 @pytest.mark.parametrize("lab", ["trajectory", "velocity"], indirect=True)
@@ -259,6 +260,7 @@ def test_refused_trajectories_do_not_move_the_arm(lab, graph: Graph) -> None:  #
         (trajectory(point(1.0, q0 + np.array([10.0, 0, 0, 0, 0, 0, 0]))), "joint limits"),
         (trajectory(point(1.0, np.full(7, np.nan))), "positions"),
         (trajectory(point(1.0, q0, np.zeros(3))), "velocities"),  # for 3 of 7 joints
+        (trajectory(point(1.0, q0 + 0.1, np.full(7, 0.1))), "not zero"),  # ends moving
     ]
     for n, (msg, reason) in enumerate(bad, 1):
         pub.publish(msg)

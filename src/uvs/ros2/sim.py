@@ -14,8 +14,10 @@ controller) serves, with the real drivers' rules:
 - ``<velocity>/commands``: followed until the next command (forward controllers never time
   out: an arm whose client died goes on);
 - ``<trajectory>/joint_trajectory``: the points followed in time from the arm's state on
-  arrival (:mod:`uvs.ros2.sim_trajectory`), a new trajectory replacing the running one, an empty
-  one holding where the arm is (the header stamp is not used: a trajectory starts on arrival).
+  arrival (:mod:`uvs.ros2.sim_trajectory`), a new trajectory replacing the running one; an empty
+  one, or one whose last point moves, is refused, as ros2_controllers' does (not a stop: a
+  client stops the arm with a trajectory to rest). The header stamp is not used: a trajectory
+  starts on arrival.
 
 Commands with the wrong length, NaN, unknown or missing joint names, or positions outside the
 limits are refused (counted and logged). Camera frames are rendered every ``1 / camera_rate`` s
@@ -73,7 +75,7 @@ def latched(depth: int = 1):  # noqa: ANN201 (rclpy QoSProfile)
 
 class SimControl:
     """``arm`` (every joint active, on a :class:`~uvs.clock.SimClock`; ``follow``,
-    ``command_velocity``, ``stop``) behind ``controllers``' topics on ``node``, the ``active``
+    ``command_velocity``) behind ``controllers``' topics on ``node``, the ``active``
     one of them (:data:`ACTIVE`) taking commands; :meth:`start` runs the loop in a thread,
     ``state_rate`` Hz of joint states. ``camera()`` opens the camera, ``close_camera()``
     closes it, both on the loop's thread (a renderer's GL context is that thread's). While
@@ -198,10 +200,7 @@ class SimControl:
             points = waypoints(msg, self.controllers.joint_names)
             for p in points:
                 self._inside(p.q)
-            if points:  # replaces the running trajectory, from the arm's state now
-                self.arm.follow(JointPath(self._state(), points))
-            else:  # an empty trajectory: hold where the arm is
-                self.arm.stop()
+            self.arm.follow(JointPath(self._state(), points))  # replaces the running one
 
         self._command("trajectory", self.controllers.position_topic, apply)
 

@@ -3,10 +3,12 @@ time, from the state the arm is in when it arrives.
 
 As ros2_controllers' spline sampler: the segments (the arm's state to the first point, then point
 to point) are linear when an end has positions only, cubic when both ends have velocities and
-quintic when both also have accelerations; after the last point the arm holds it. A trajectory
-must name every one of the controller's joints (no partial goals, the controller's default), with
-finite positions (velocities and accelerations, when given, for every joint) and strictly
-increasing ``time_from_start`` from 0.
+quintic when both also have accelerations; after the last point the arm holds it. As its
+``validate_trajectory_msg`` (Humble to Rolling), a trajectory is refused unless it names every one
+of the controller's joints (no partial goals, the default), has points (an empty one is refused,
+not a stop), finite positions (velocities and accelerations, when given, for every joint),
+strictly increasing ``time_from_start`` from 0, and a last point at rest
+(``allow_nonzero_velocity_at_trajectory_end`` is false from Jazzy on).
 """
 
 from __future__ import annotations
@@ -86,7 +88,8 @@ def _seconds(duration) -> float:  # noqa: ANN001 (builtin_interfaces/Duration)
 
 def waypoints(msg, joints: Sequence[str]) -> list[Waypoint]:  # noqa: ANN001 (JointTrajectory)
     """The points of ``msg`` in ``joints``' order (:class:`~uvs.ros2.inputs.Refused`: unknown or
-    missing joints, wrong lengths, NaN, times not strictly increasing from 0)."""
+    missing joints, no points, wrong lengths, NaN, times not strictly increasing from 0, a last
+    point that moves)."""
     unknown = [n for n in msg.joint_names if n not in joints]
     if unknown:
         raise inputs.Refused(f"unknown joints {', '.join(unknown)}")
@@ -102,4 +105,8 @@ def waypoints(msg, joints: Sequence[str]) -> list[Waypoint]:  # noqa: ANN001 (Jo
         ]
         points.append(Waypoint(t, inputs.finite("positions", p.positions, n)[index], *extra))
         before = t
+    if not points:
+        raise inputs.Refused("empty trajectory received")
+    if points[-1].v is not None and np.any(points[-1].v != 0):
+        raise inputs.Refused("the last point's velocities are not zero")
     return points
