@@ -191,7 +191,6 @@ class Ros2Session:
     target region); ``unlog`` stops routing uvs's logs to the node."""
 
     graph: Graph
-    node: Any  # the rclpy Node uvs_servo
     arm: Ros2Arm
     camera: Ros2Camera
     features: LiveFeatures
@@ -277,7 +276,7 @@ def connect(
         raise
     log.info("tracking %s with %s; goal %s", task.regions[0].tolist(), s.tracker, goal.tolist())
     status.publish(phase="ready")
-    session = Ros2Session(graph, node, arm, camera, features, goal, status, unlog, target=target)
+    session = Ros2Session(graph, arm, camera, features, goal, status, unlog, target=target)
     if gui is not None:
         session.view = arm.clock = GuiRun(gui, features, goal, arm.clock)
         gui.arm = arm  # stopped on pause
