@@ -553,3 +553,30 @@ def test_servo_gui_picks_on_ros2_and_the_pause_service_holds_the_arm(
     assert summary["outcome"] == "stopped" and "the stop service" in summary["reason"], summary
     wait_for(lambda: status("phase", "ended"), 10.0)
     assert statuses[-1]["outcome"] == "stopped"
+
+
+@pytest.mark.slow
+def test_up_starts_the_sim_with_the_controller_the_servo_drives(tmp_path: Path) -> None:
+    """``uvs ros2 up --controller velocity``: the sim's one active controller is the forward
+    velocity controller, and the run (exploration included) goes through it."""
+    import subprocess
+    import sys
+
+    from conftest import require
+
+    require("mujoco")
+    logs, out = tmp_path / "sim.log", tmp_path / "runs"
+    done = subprocess.run(
+        [sys.executable, "-m", "uvs.cli.ros2", "up", "--controller", "velocity"]
+        + ["--max-steps", "2", "--logs", str(logs), "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, "XDG_CACHE_HOME": str(tmp_path / "cache")},
+    )
+    sim = logs.read_text()
+    assert "(velocity controller active)" in sim, sim
+    (folder,) = out.iterdir()
+    summary = json.loads((folder / "summary.json").read_text())
+    assert summary["config"]["ros2"]["controller"] == "velocity"
+    assert summary["outcome"] in ("step_budget", "reached"), done.stdout + done.stderr + sim
