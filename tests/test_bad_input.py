@@ -15,6 +15,7 @@ import argparse
 import importlib
 import math
 import os
+import re
 import subprocess
 import sys
 from collections.abc import Iterator
@@ -42,7 +43,13 @@ EXAMPLES = settings(
 )
 DOF = robot(RunConfig().arm.robot).dof
 # list fields whose valid lengths come from cross-field checks (the defaults: 1 RGB-D camera)
-LENGTHS = {"arm.start": {DOF}, "target": {3}, "ros.region": {2, 8}}
+LENGTHS = {
+    "arm.start": {DOF},
+    "target": {3},
+    "ros.region": {2, 8},
+    "ros2.region": {2, 8},
+    "ros2.joints": {DOF},
+}
 NON_FINITE = [math.nan, math.inf, -math.inf]
 WRONG_TYPES = st.sampled_from([{"a": 1}, [[1.0]], "word", ""])
 
@@ -109,8 +116,14 @@ def bad_value(path: str) -> st.SearchStrategy:
         return out_of_range(kind, info.metadata)
     if kind is str:
         wrong = st.sampled_from([5, [1], {"a": 1}])
-        if any(getattr(m, "pattern", None) for m in info.metadata):
-            return st.one_of(wrong, st.sampled_from(["no slash", "/a b", "", "/a;rm"]))
+        patterns = [m.pattern for m in info.metadata if getattr(m, "pattern", None)]
+        if patterns:
+            misfits = [
+                t
+                for t in ["no slash", "/a b", "", "/a;rm", "a b"]
+                if not all(re.search(p, t) for p in patterns)
+            ]
+            return st.one_of(wrong, st.sampled_from(misfits))
         return wrong
     if kind is Path:
         return st.sampled_from([5, [1], {"a": 1}])
@@ -321,6 +334,9 @@ FREE_FLAGS = {  # text checked by the command itself (names, addresses, regions,
     "ros sim-wam --node-name",
     "ros servo --address",
     "ros up --address",
+    "ros2 sim --ros-args",  # ROS 2 arguments, parsed and checked by rcl
+    "ros2 servo --ros-args",
+    "ros2 up --ros-args",
     "experiment --ray",
     "ros servo --rosparam",
     "ros2 sim --camera-namespace",

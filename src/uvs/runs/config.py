@@ -275,6 +275,11 @@ class RunConfig(_Strict):
             )
         if self.gui and self.world == "geometric":
             raise ParameterError("gui", True, "images: the mujoco or ros world")
+        joints, dof = self.ros2.joints, robot(self.arm.robot).dof
+        if joints is not None and len(set(joints)) != dof:
+            raise ParameterError(
+                "ros2.joints", joints, f"{dof} distinct names (the {self.arm.robot}'s)"
+            )
         if self.world in ("ros", "ros2"):
             self._ros_consistent()
         return self
@@ -296,11 +301,6 @@ class RunConfig(_Strict):
             )
         if self.world == "ros" and self.ros.real and not self.gui and region is None:
             raise ParameterError(name, region, "--region and --target (or --gui) with ros.real")
-        joints, dof = self.ros2.joints, robot(self.arm.robot).dof
-        if self.world == "ros2" and joints is not None and len(set(joints)) != dof:
-            raise ParameterError(
-                "ros2.joints", joints, f"{dof} distinct names (the {self.arm.robot}'s)"
-            )
 
     @property
     def region(self) -> list[float] | None:
