@@ -53,6 +53,7 @@ INTERFACES = ("trajectory", "velocity")
 SETTLED = 2e-3  # rad: a move is done within this of its target
 STILL = 1e-2  # rad/s: ... and with joints slower than this
 SETTLE_MARGIN = (2.0, 3.0)  # a move must settle within factor x its planned time + s
+LEAD = 0.05  # s: the most a state is moved on by its age to where the arm is now
 MIN_MOVE_TIME = 0.2  # s: the shortest move planned
 
 
@@ -140,7 +141,8 @@ class Ros2Arm:
         self._Float64MultiArray = Float64MultiArray
         self._trajectory = (JointTrajectory, JointTrajectoryPoint)
         self._lock = threading.Lock()
-        self._state: tuple[float, np.ndarray, np.ndarray | None] | None = None
+        # arrival (monotonic), positions, velocities (or None), header stamp (s)
+        self._state: tuple[float, np.ndarray, np.ndarray | None, float] | None = None
         self._velocity: np.ndarray | None = None  # full-length command while it holds
         self._goal: tuple[np.ndarray, float] | None = None  # velocity interface: target, deadline
         self._sent = np.zeros(self.dof)  # velocity interface: the last velocity sent
@@ -211,7 +213,7 @@ class Ros2Arm:
         except inputs.Refused as exc:
             self.refused(exc)
             return
-        self._state = (arrived, q, qdot)
+        self._state = (arrived, q, qdot, msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
 
     def _missing(self, within: str) -> StaleData | None:
         """What the arm waits for before it may be driven (the error if it never comes): on ROS
@@ -238,15 +240,14 @@ class Ros2Arm:
         )
 
     def _now_state(self) -> tuple[np.ndarray, np.ndarray]:
-        """Where the arm is now and its velocity, from the newest state moved on by its age, at
-        most one period (under the lock; the velocity is the command's when the states carry
-        none). The age is wall time and the arm may move on ROS time, slower (a simulation):
-        moving an old state on by all of it would send a segment ahead of the arm, which the
-        controller then jumps to."""
-        arrived, q, qdot = self._state
+        """Where the arm is now and its velocity, from the newest state moved on by its age on
+        the controllers' clock (the node's now - the state's stamp: ROS time on a simulation,
+        which may run slower than the wall clock), at most :data:`LEAD` (hosts' clocks apart);
+        under the lock. The velocity is the command's when the states carry none."""
+        _, q, qdot, stamp = self._state
         if qdot is None:
             qdot = np.zeros(self.dof) if self._velocity is None else self._velocity
-        return q + qdot * min(time.monotonic() - arrived, 1.0 / self.rate), qdot
+        return q + qdot * float(np.clip(self._node_time() - stamp, 0.0, LEAD)), qdot
 
     def _full_positions(self) -> np.ndarray:
         with self._lock:

@@ -17,6 +17,7 @@ import numpy as np
 SEGMENT = 0.2  # s a velocity segment holds its velocity (the streaming thread re-sends sooner)
 RAMP = 0.1  # s from a velocity to rest at constant deceleration
 REACH = (0.05, 5.0)  # s, rad/s^2: a segment reaches its velocity in this long, or at this rate
+SMOOTH = 0.05  # rad/s: a velocity change up to this is spread over the segment
 ACCEL_TIME = 0.25  # s a velocity-controlled move takes to reach its speed
 GAIN = 5.0  # 1/s: a velocity-controlled move's feedback near its target
 
@@ -25,14 +26,19 @@ Point = tuple[float, np.ndarray, np.ndarray]  # time_from_start (s), positions, 
 
 def velocity_segment(q: np.ndarray, v: np.ndarray, qdot: np.ndarray) -> list[Point]:
     """From ``q`` moving at ``v``: to ``qdot`` at constant acceleration (:data:`REACH`, in at
-    most half the segment), held until :data:`SEGMENT` s, then to rest in :data:`RAMP` s. (A
+    most half the segment; changes up to :data:`SMOOTH` over the segment, so a small error in
+    ``q`` is not made up at once), held until :data:`SEGMENT` s, then to rest in :data:`RAMP` s. (A
     cubic between two points whose displacement is their mean velocity x the time is a constant
     acceleration.)"""
-    reach = min(max(REACH[0], float(np.max(np.abs(qdot - v))) / REACH[1]), SEGMENT / 2)
+    change = float(np.max(np.abs(qdot - v)))
+    zero = np.zeros_like(q)
+    if change <= SMOOTH:  # at speed: where it is off is made up over the whole segment
+        held = q + qdot * SEGMENT
+        return [(SEGMENT, held, qdot), (SEGMENT + RAMP, held + qdot * RAMP / 2, zero)]
+    reach = min(max(REACH[0], change / REACH[1]), SEGMENT / 2)
     reached = q + (v + qdot) * reach / 2
     held = reached + qdot * (SEGMENT - reach)
     rest = held + qdot * RAMP / 2
-    zero = np.zeros_like(q)
     return [(reach, reached, qdot), (SEGMENT, held, qdot), (SEGMENT + RAMP, rest, zero)]
 
 
