@@ -17,7 +17,7 @@ import numpy as np
 SEGMENT = 0.2  # s a velocity segment holds its velocity (the streaming thread re-sends sooner)
 RAMP = 0.1  # s from a velocity to rest at constant deceleration
 REACH = (0.05, 5.0)  # s, rad/s^2: a segment reaches its velocity in this long, or at this rate
-SMOOTH = 0.05  # rad/s: a velocity change up to this is spread over the segment
+SMOOTH = 0.2  # a velocity change up to this fraction of the velocity is spread over the segment
 ACCEL_TIME = 0.25  # s a velocity-controlled move takes to reach its speed
 GAIN = 5.0  # 1/s: a velocity-controlled move's feedback near its target
 
@@ -26,13 +26,13 @@ Point = tuple[float, np.ndarray, np.ndarray]  # time_from_start (s), positions, 
 
 def velocity_segment(q: np.ndarray, v: np.ndarray, qdot: np.ndarray) -> list[Point]:
     """From ``q`` moving at ``v``: to ``qdot`` at constant acceleration (:data:`REACH`, in at
-    most half the segment; changes up to :data:`SMOOTH` over the segment, so a small error in
-    ``q`` is not made up at once), held until :data:`SEGMENT` s, then to rest in :data:`RAMP` s. (A
-    cubic between two points whose displacement is their mean velocity x the time is a constant
-    acceleration.)"""
+    most half the segment; a change up to :data:`SMOOTH` x ``qdot`` over the whole segment, so
+    a small error in ``q`` is not made up at once), held until :data:`SEGMENT` s, then to rest
+    in :data:`RAMP` s. (A cubic between two points whose displacement is their mean velocity x
+    the time is a constant acceleration.)"""
     change = float(np.max(np.abs(qdot - v)))
     zero = np.zeros_like(q)
-    if change <= SMOOTH:  # at speed: where it is off is made up over the whole segment
+    if change <= SMOOTH * float(np.max(np.abs(qdot))):  # at speed: an error is made up slowly
         held = q + qdot * SEGMENT
         return [(SEGMENT, held, qdot), (SEGMENT + RAMP, held + qdot * RAMP / 2, zero)]
     reach = min(max(REACH[0], change / REACH[1]), SEGMENT / 2)
