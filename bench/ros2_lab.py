@@ -20,8 +20,8 @@ camera_info (each frame's stamp). Per (robot, load), ``--runs`` reaches (seeds 0
 - reach: success (the servo's summary), the true final error (px: the tool point the pick tracks
   projected from the last true joint state, against the pick's goal, as ``uvs ros2 up``'s
   ``true_final_error_px``), whether it never ended farther from the goal than it started (true
-  errors), the frames the servo tracked / received (its summary's ``frames`` report when the
-  servo writes one; "-" otherwise);
+  errors), the frames the servo tracked / received (its summary's ``frames`` report; "-" when
+  it has none, e.g. the servo stopped before the run started);
 - camera loss: ``--loss-after`` s after the arm first moves, the lab's camera is unplugged
   (std_msgs/Bool False on ``/uvs_sim/camera_enabled``); the stop time is from the last frame's
   stamp to the first true joint state from which the arm stays below 0.01 rad/s (the goal: within
@@ -73,6 +73,7 @@ class Record:
     true_final_px: float | None = None
     tracked: int | None = None
     received: int | None = None
+    lag_max_s: float | None = None  # from a frame's stamp to its tracked features
     stop_s: float | None = None
     stale_after: float | None = None
     max_frame_gap_s: float | None = None  # between the lab's frames while the servo ran
@@ -185,12 +186,11 @@ def quiet_graph(tries: int = 5):  # noqa: ANN201 (Graph, rclpy Node, domain)
     raise SystemExit(f"no quiet ROS domain in {tries} tries")
 
 
-def frames_report(summary: dict) -> tuple[int | None, int | None]:
-    """(tracked, received) from the servo's summary (its ``frames`` report), if it has one."""
-    report = summary.get("frames")
-    if not isinstance(report, dict):
-        return None, None
-    return report.get("tracked"), report.get("received")
+def frames_report(summary: dict) -> tuple[int | None, int | None, float | None]:
+    """(tracked, received, the longest lag from a frame's stamp to its tracking) from the
+    servo's summary (its live features' ``frames`` report), if it has one."""
+    report = summary.get("frames") or {}
+    return report.get("frames_tracked"), report.get("frames_received"), report.get("lag_max")
 
 
 def one_run(args: argparse.Namespace, robot: str, load: int, kind: str, seed: int) -> Record:
@@ -258,7 +258,7 @@ def one_run(args: argparse.Namespace, robot: str, load: int, kind: str, seed: in
         summary = json.loads(folders[0].read_text())
         record.success, record.outcome = summary["success"], summary["outcome"]
         record.reason = record.reason or summary.get("reason") or ""
-        record.tracked, record.received = frames_report(summary)
+        record.tracked, record.received, record.lag_max_s = frames_report(summary)
         record.stale_after = summary["config"]["safety"]["stale_after"]
     elif not record.reason:
         record.reason = f"no run folder (servo.log: {tail(home / 'servo.log')})"
