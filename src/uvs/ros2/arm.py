@@ -26,7 +26,7 @@ for a camera frame), and the reception already counts this process' own delays. 
 node's ROS time, and the client starts once /clock has reached it (ROS time is 0 until then); one
 whose clock stands still for :data:`~uvs.sim.pacing.CLOCK_STALL` s hangs.
 
-Over 300 lines: both interfaces share the state, the stream and its watchdogs under one lock.
+Long because both interfaces share the state, the stream and its watchdogs under one lock.
 """
 
 from __future__ import annotations
