@@ -29,18 +29,18 @@ import os
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import argparse  # noqa: E402
-import time  # noqa: E402
-from dataclasses import dataclass  # noqa: E402
-from functools import lru_cache  # noqa: E402
-from multiprocessing import Pool  # noqa: E402
+import argparse
+import time
+from dataclasses import dataclass
+from functools import lru_cache
+from multiprocessing import Pool
 
-import cv2  # noqa: E402
-import numpy as np  # noqa: E402
-from tqdm import tqdm  # noqa: E402
+import cv2
+import numpy as np
+from tqdm import tqdm
 
-from uvs.tracking import make_tracker  # noqa: E402
-from uvs.tracking.sequences import KINDS, Sequence, make_sequence  # noqa: E402
+from uvs.tracking import make_tracker
+from uvs.tracking.sequences import KINDS, Sequence, make_sequence
 
 # (label, make_tracker name or None for the default, options); make_tracker's registration
 # trackers re-detect a lost target unless redetect=False; OpenCV's come bare

@@ -49,7 +49,7 @@ import numpy as np
 from tqdm import tqdm
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from cpu_load import cpu_hogs  # noqa: E402 (tests/cpu_load.py: the tests' load)
+from cpu_load import cpu_hogs
 
 ROBOTS = ("ur5e", "panda", "gen3")
 MOVING = 0.02  # rad/s: the arm moves
@@ -85,7 +85,7 @@ class Truth:
     """The lab's ground truth, heard on the graph: true joint states (stamp, positions in the
     controllers' order, max |velocity|) and frame stamps; the true image error of a state."""
 
-    def __init__(self, node, robot: str, seed: int):  # noqa: ANN001 (rclpy Node)
+    def __init__(self, node, robot: str, seed: int):
         from sensor_msgs.msg import CameraInfo, JointState
 
         from uvs.robots import ActiveSubset
@@ -114,7 +114,7 @@ class Truth:
         node.create_subscription(JointState, "/joint_states", self._on_state, 100)
         node.create_subscription(CameraInfo, f"{NAMESPACE}/{COLOR_INFO}", self._on_info, 100)
 
-    def _on_state(self, msg) -> None:  # noqa: ANN001
+    def _on_state(self, msg) -> None:
         index = {n: i for i, n in enumerate(msg.name)}
         if not all(n in index for n in self._names):
             self.foreign += 1  # another graph's arm in this domain
@@ -125,7 +125,7 @@ class Truth:
         with self.lock:
             self.states.append((self._seconds(msg.header.stamp), q, speed))
 
-    def _on_info(self, msg) -> None:  # noqa: ANN001
+    def _on_info(self, msg) -> None:
         with self.lock:
             self.frames.append(self._seconds(msg.header.stamp))
 
@@ -160,7 +160,7 @@ class Truth:
         return None if stopped is None else stopped - last
 
 
-def wait(condition, timeout: float) -> bool:  # noqa: ANN001
+def wait(condition, timeout: float) -> bool:
     end = time.monotonic() + timeout
     while not condition():
         if time.monotonic() > end:
@@ -169,7 +169,7 @@ def wait(condition, timeout: float) -> bool:  # noqa: ANN001
     return True
 
 
-def quiet_graph(tries: int = 5):  # noqa: ANN201 (Graph, rclpy Node, domain)
+def quiet_graph(tries: int = 5):
     """A graph in a private ROS domain where no other node's topics are heard within 1 s (tests
     or benches beside this one pick random domains too)."""
     from uvs.ros2.env import Graph, private_domain

@@ -214,7 +214,7 @@ def transport_part(name: str, seconds: float) -> dict:
         kinds = {"colour": "Image", "depth": "Image", "joint_states": "JointState"}
         for topic in PROBE_RATES:
 
-            def arrived(msg, topic=topic) -> None:  # noqa: ANN001
+            def arrived(msg, topic=topic) -> None:
                 heard.add(topic)
                 if topic in stats:
                     stats[topic].add(ros["seconds"](msg.header.stamp))

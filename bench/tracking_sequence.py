@@ -17,22 +17,22 @@ import os
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import argparse  # noqa: E402
-import time  # noqa: E402
-from collections.abc import Iterator  # noqa: E402
-from multiprocessing import Pool  # noqa: E402
+import argparse
+import time
+from collections.abc import Iterator
+from multiprocessing import Pool
 
-import cv2  # noqa: E402
-import matplotlib  # noqa: E402
+import cv2
+import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from skimage import data  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from skimage import data
 
-from uvs.tracking import make_tracker  # noqa: E402
-from uvs.tracking.regions import CANONICAL, quad_problem  # noqa: E402
-from uvs.tracking.ssm import quad_homography  # noqa: E402
+from uvs.tracking import make_tracker
+from uvs.tracking.regions import CANONICAL, quad_problem
+from uvs.tracking.ssm import quad_homography
 
 TARGETS = ("coffee", "chelsea", "astronaut")
 BACKGROUNDS = ("gravel", "grass", "brick")

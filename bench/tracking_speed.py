@@ -20,20 +20,20 @@ import os
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import argparse  # noqa: E402
-import time  # noqa: E402
+import argparse
+import time
 
-import cv2  # noqa: E402
-import matplotlib  # noqa: E402
+import cv2
+import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from skimage import data  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from skimage import data
 
-from uvs.tracking import DEFAULT_TRACKER, make_tracker  # noqa: E402
-from uvs.tracking.regions import CANONICAL  # noqa: E402
-from uvs.tracking.ssm import homography  # noqa: E402
+from uvs.tracking import DEFAULT_TRACKER, make_tracker
+from uvs.tracking.regions import CANONICAL
+from uvs.tracking.ssm import homography
 
 GRIDS = (25, 50, 100)
 OURS = (("ic", "ssd"), ("esm", "ssd"), ("fc", "ssd"), ("fa", "ssd"), ("ic", "ncc"), ("esm", "ncc"))

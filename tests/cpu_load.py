@@ -1,4 +1,4 @@
-"""CPU load beside a test: busy processes, as a loaded lab machine has (the ROS tests run under it)."""
+"""CPU load beside a test: busy processes, as on a loaded lab machine (the ROS tests use it)."""
 
 from __future__ import annotations
 

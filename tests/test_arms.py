@@ -30,7 +30,7 @@ def _t(x: float = 0.0, z: float = 0.0) -> np.ndarray:
     return T
 
 
-def _standard(rows, q, base=None) -> np.ndarray:  # noqa: ANN001
+def _standard(rows, q, base=None) -> np.ndarray:
     """Rz(theta) Tz(d) Tx(a) Rx(alpha) per (a, alpha, d, offset) row."""
     T = np.eye(4) if base is None else base
     for (a, alpha, d, offset), qi in zip(rows, q, strict=True):

@@ -156,12 +156,12 @@ def test_lost_tracker_ends_the_run_with_a_reason_not_a_trace(tmp_path: Path) -> 
     assert summary["success"] is False and "features lost" in summary["reason"]
 
 
-def test_unknown_tracker_exits_2_before_anything_moves(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+def test_unknown_tracker_exits_2_before_anything_moves(tmp_path: Path, capsys) -> None:
     assert main(["demo", "--headless", "--tracker", "nope", "--out", str(tmp_path)]) == 2
     assert "tracker" in capsys.readouterr().err and _run_dirs(tmp_path) == []
 
 
-def _subparsers(parser: argparse.ArgumentParser, name: str = "uvs"):  # noqa: ANN202
+def _subparsers(parser: argparse.ArgumentParser, name: str = "uvs"):
     """Every (name, parser) below ``parser``, itself included."""
     yield name, parser
     for action in parser._actions:

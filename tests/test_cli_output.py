@@ -31,7 +31,7 @@ class Terminal(io.StringIO):
         return True
 
 
-def geometric_run():  # noqa: ANN201
+def geometric_run():
     return build(RunConfig(world="geometric", seed=3, servo={"max_steps": 40}))
 
 
@@ -89,7 +89,7 @@ def test_verbose_and_quiet_exclude_each_other(capsys: pytest.CaptureFixture) -> 
 
 
 @pytest.fixture
-def uvs_logger():  # noqa: ANN201
+def uvs_logger():
     logger = logging.getLogger("uvs")
     level, handlers = logger.level, list(logger.handlers)
     yield logger

@@ -70,7 +70,7 @@ def test_ros_world_settings_are_checked(tmp_path: Path, text: str, problem: str)
         load_config(_write(tmp_path, text))
 
 
-def test_bad_config_exits_2_and_nothing_runs(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+def test_bad_config_exits_2_and_nothing_runs(tmp_path: Path, capsys) -> None:
     path = _write(tmp_path, "[servo]\nmax_joint_speed = 0\n")
     assert main(["servo", "--config", str(path), "--out", str(tmp_path / "runs")]) == 2
     assert "max_joint_speed" in capsys.readouterr().err
@@ -129,7 +129,7 @@ def test_set_overrides_any_field_and_flags_beat_the_file(tmp_path: Path) -> None
         parse_overrides(["alpha"])
 
 
-def test_cli_defaults_come_from_the_model(capsys) -> None:  # noqa: ANN001
+def test_cli_defaults_come_from_the_model(capsys) -> None:
     """``uvs demo --help`` shows the model's defaults; no flag re-types one."""
     assert main(["demo", "--help"]) == 0
     text = " ".join(capsys.readouterr().out.split())

@@ -63,7 +63,7 @@ class Failing:
     """A real camera that fails once ``failed`` is set: unplugged (``read`` raises) or with the
     lights out (black frames: the tracker cannot follow)."""
 
-    def __init__(self, camera, how: str):  # noqa: ANN001
+    def __init__(self, camera, how: str):
         self.camera, self.intrinsics, self.how, self.failed = camera, camera.intrinsics, how, False
 
     def read(self) -> Frame:
@@ -75,7 +75,7 @@ class Failing:
         return frame
 
 
-def _tracked_world(seed: int = 0, how: str | None = None):  # noqa: ANN202
+def _tracked_world(seed: int = 0, how: str | None = None):
     world = build_world(RunConfig(seed=seed))
     task, tool_point = auto_task(world, seed)
     camera = world.camera("center")
@@ -113,7 +113,7 @@ def test_failing_vision_ends_the_servo_with_the_reason_and_the_arm_stopped(how, 
     world, tracked, _, task, camera = _tracked_world(how=how)
 
     class FailAtStep3:
-        def on_step(self, record) -> None:  # noqa: ANN001
+        def on_step(self, record) -> None:
             camera.failed = record.step >= 3
 
     try:
@@ -152,7 +152,7 @@ class _Listener:
     def __init__(self) -> None:
         self.seen: list[tuple[int, float, bool]] = []
 
-    def __call__(self, camera: int, frame: Frame, state) -> None:  # noqa: ANN001
+    def __call__(self, camera: int, frame: Frame, state) -> None:
         self.seen.append((camera, frame.stamp, state.ok))
 
 

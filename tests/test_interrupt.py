@@ -43,7 +43,7 @@ def demo(out: Path, stdout: Path) -> subprocess.Popen:
     return start(["demo", "--headless", "--out", str(out)], stdout)
 
 
-def wait_for(what: str, found, process: subprocess.Popen, poll: float = 0.2) -> None:  # noqa: ANN001
+def wait_for(what: str, found, process: subprocess.Popen, poll: float = 0.2) -> None:
     end = time.monotonic() + WAIT
     while not found():
         assert process.poll() is None, f"uvs exited ({process.returncode}) before {what}"
@@ -157,7 +157,7 @@ class Interrupter:
     def __init__(self, at: int, count: int):
         self.at, self.count, self.steps = at, count, 0
 
-    def on_step(self, record) -> None:  # noqa: ANN001
+    def on_step(self, record) -> None:
         self.steps = record.step
         if record.step == self.at and record.phase == "waypoint":
             for _ in range(self.count):
@@ -165,11 +165,11 @@ class Interrupter:
                 time.sleep(0.05)  # the handler runs between the two (in this thread)
 
 
-def geometric_run():  # noqa: ANN201
+def geometric_run():
     return build(RunConfig(world="geometric", seed=3, servo={"max_steps": 50}))
 
 
-def still(arm, clock) -> bool:  # noqa: ANN001
+def still(arm, clock) -> bool:
     """Whether the arm holds still for a simulated second."""
     q = arm.joint_positions()
     clock.sleep(1.0)

@@ -74,7 +74,7 @@ class Tracker:
         return TrackState(point, point[0], True, 1.0)
 
 
-def _until(condition, timeout: float = WAIT) -> bool:  # noqa: ANN001
+def _until(condition, timeout: float = WAIT) -> bool:
     deadline = time.monotonic() + timeout
     while not condition():
         if time.monotonic() > deadline:
@@ -84,7 +84,7 @@ def _until(condition, timeout: float = WAIT) -> bool:  # noqa: ANN001
 
 
 @pytest.fixture
-def started():  # noqa: ANN201
+def started():
     """A camera with frame 0 at t = 0 and live features started on it."""
     made = []
 
@@ -114,12 +114,12 @@ class Measuring:
     def _run(self, features: LiveFeatures) -> None:
         try:
             self.result = features.measure()
-        except Exception as exc:  # noqa: BLE001 (the test looks at it)
+        except Exception as exc:
             self.result = exc
         self.done.set()
 
 
-def test_measure_returns_a_frame_stamped_after_the_call(started) -> None:  # noqa: ANN001
+def test_measure_returns_a_frame_stamped_after_the_call(started) -> None:
     """Frame 1 is tracked before the call: measure waits (however long) for frame 2, stamped
     after the call, and returns its point."""
     camera, tracker, features = started()
@@ -137,7 +137,7 @@ def test_measure_returns_a_frame_stamped_after_the_call(started) -> None:  # noq
     np.testing.assert_array_equal(measuring.result, [3.0, 3.0])
 
 
-def test_a_tracker_behind_is_waited_for_and_tracks_every_frame_in_order(started) -> None:  # noqa: ANN001
+def test_a_tracker_behind_is_waited_for_and_tracks_every_frame_in_order(started) -> None:
     """A busy tracker with 0.2 s of frames queued (under ``max_backlog``) tracks all of them in
     order; measure waits for it to reach a frame after the call."""
     gate = threading.Event()
@@ -161,7 +161,7 @@ def test_a_tracker_behind_is_waited_for_and_tracks_every_frame_in_order(started)
 
 
 def test_a_tracker_far_behind_skips_to_the_newest_frame_and_says_so(
-    started,  # noqa: ANN001
+    started,
     caplog: pytest.LogCaptureFixture,
 ) -> None:
     """1 s of frames queued behind a busy tracker (over the 0.25 s ``max_backlog``): it goes on
@@ -187,7 +187,7 @@ def test_a_tracker_far_behind_skips_to_the_newest_frame_and_says_so(
     assert len(warnings) == 1 and "skipped 98 frames" in warnings[0], warnings
 
 
-def test_report_gives_the_lag_from_stamp_to_tracked(started) -> None:  # noqa: ANN001
+def test_report_gives_the_lag_from_stamp_to_tracked(started) -> None:
     """Frames that reach the tracker 0.05 s and 0.15 s after their stamps (camera clock)."""
     camera, tracker, features = started()
     for n, lag in ((1, 0.05), (2, 0.05), (3, 0.15)):
@@ -198,7 +198,7 @@ def test_report_gives_the_lag_from_stamp_to_tracked(started) -> None:  # noqa: A
     assert report["lag_median"] == pytest.approx(0.05) and report["lag_max"] == pytest.approx(0.15)
 
 
-def test_a_camera_that_stops_is_stale_by_the_stamp(started) -> None:  # noqa: ANN001
+def test_a_camera_that_stops_is_stale_by_the_stamp(started) -> None:
     """No frame since the one stamped 0: measure fails once the clock is ``stale_after`` past
     that stamp, naming the age."""
     camera, _tracker, features = started(stale_after=0.5)
@@ -211,7 +211,7 @@ def test_a_camera_that_stops_is_stale_by_the_stamp(started) -> None:  # noqa: AN
     assert "is 0.55 s old (limit 0.5 s)" in str(measuring.result)
 
 
-def test_a_tracker_that_cannot_reach_a_frame_after_the_call_is_lost(started) -> None:  # noqa: ANN001
+def test_a_tracker_that_cannot_reach_a_frame_after_the_call_is_lost(started) -> None:
     """Fresh frames keep coming but the tracker is stuck: once the clock is ``stale_after``
     past the call, measure fails (FeatureLost), naming the tracker's lag."""
     gate = threading.Event()
@@ -229,7 +229,7 @@ def test_a_tracker_that_cannot_reach_a_frame_after_the_call_is_lost(started) -> 
     assert "the tracker is 0.70 s behind" in str(measuring.result)
 
 
-def test_a_clock_that_stands_still_ends_the_wait(started) -> None:  # noqa: ANN001
+def test_a_clock_that_stands_still_ends_the_wait(started) -> None:
     """No frame and a clock that never moves (a simulation that hung): measure gives up after
     ``timeout`` s of wall time."""
     camera, _tracker, features = started()
@@ -239,7 +239,7 @@ def test_a_clock_that_stands_still_ends_the_wait(started) -> None:  # noqa: ANN0
         features.measure()
 
 
-def test_a_failing_tracker_ends_the_features_with_its_reason(started) -> None:  # noqa: ANN001
+def test_a_failing_tracker_ends_the_features_with_its_reason(started) -> None:
     class Failing(Tracker):
         def update(self, frame: Frame) -> TrackState:
             if frame.stamp > 0:
@@ -253,14 +253,14 @@ def test_a_failing_tracker_ends_the_features_with_its_reason(started) -> None:  
         features.measure()
 
 
-def test_close_leaves_the_camera_and_ends_the_thread(started) -> None:  # noqa: ANN001
+def test_close_leaves_the_camera_and_ends_the_thread(started) -> None:
     camera, _tracker, features = started()
     features.close()
     assert camera.listeners == []
     assert not features._thread.is_alive()
 
 
-def test_peak_motion_is_the_largest_step_between_tracked_frames(started) -> None:  # noqa: ANN001
+def test_peak_motion_is_the_largest_step_between_tracked_frames(started) -> None:
     camera, _tracker, features = started()
     for n in (1, 2, 5, 6):  # point (n, n): steps of 1, 3 and 1 px in u and in v
         camera.time = n * 0.01
@@ -350,7 +350,7 @@ def test_colour_and_depth_images_pair_into_frames_in_order() -> None:
     assert frames[-1] == (5.0, "c5", None)
 
 
-def test_a_frame_stamped_before_the_last_tracked_one_is_skipped(started) -> None:  # noqa: ANN001
+def test_a_frame_stamped_before_the_last_tracked_one_is_skipped(started) -> None:
     camera, tracker, features = started()
     for n, stamp in ((1, 0.1), (2, 0.05), (3, 0.2)):
         camera.time = stamp

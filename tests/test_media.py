@@ -31,7 +31,7 @@ def frames(count: int, width: int = W, height: int = H) -> list[np.ndarray]:
     ]
 
 
-def read_back(path) -> tuple[av.video.stream.VideoStream, list[np.ndarray]]:  # noqa: ANN001
+def read_back(path) -> tuple[av.video.stream.VideoStream, list[np.ndarray]]:
     """The video stream's codec context and its frames as RGB, decoded by PyAV."""
     with av.open(str(path)) as container:
         stream = container.streams.video[0]

@@ -48,7 +48,7 @@ LOADED = [
 RUN_TIMEOUT = 600.0  # s of wall time for a whole end-to-end reach: a bound, not an expectation
 
 
-def _settled(client, timeout: float = SETTLE_TIMEOUT) -> np.ndarray:  # noqa: ANN001
+def _settled(client, timeout: float = SETTLE_TIMEOUT) -> np.ndarray:
     """The joint positions once the arm has come to rest (measured speed below 1 mrad/s for
     0.2 s): a hold is judged on the settled arm, whatever the node's pace."""
     deadline, still_since = time.monotonic() + timeout, None
@@ -211,7 +211,7 @@ def test_md5_sums_match_the_reference_definitions(ros_env: dict[str, str]) -> No
         assert getattr(srvs, name)._md5sum == _ros_md5(request), name
 
 
-def test_joint_move_moves_the_arm(client) -> None:  # noqa: ANN001
+def test_joint_move_moves_the_arm(client) -> None:
     start = client.joint_positions()
     goal = start + np.array([0.15, 0.1, -0.2])
     client.move_to(goal)
@@ -223,7 +223,7 @@ def test_joint_move_moves_the_arm(client) -> None:  # noqa: ANN001
     )  # locked joints stay put
 
 
-def test_stop_ends_a_move_under_way(client) -> None:  # noqa: ANN001
+def test_stop_ends_a_move_under_way(client) -> None:
     """stop() after a non-blocking joint_move holds the arm short of the goal (hold_joint_pos)."""
     start = client.joint_positions()
     client.move_to(start + np.array([0.3, 0.0, 0.0]), blocking=False)  # 1.5 s at 0.5 rad/s^2
@@ -234,7 +234,7 @@ def test_stop_ends_a_move_under_way(client) -> None:  # noqa: ANN001
     assert held - start[0] < 0.2  # without the hold it would reach +0.3
 
 
-def _stamped_state(client) -> tuple[float, np.ndarray]:  # noqa: ANN001
+def _stamped_state(client) -> tuple[float, np.ndarray]:
     """The next joint_states message: its stamp (the node's simulated instant) and positions."""
     from sensor_msgs.msg import JointState
 
@@ -243,7 +243,7 @@ def _stamped_state(client) -> tuple[float, np.ndarray]:  # noqa: ANN001
     return msg.header.stamp.to_sec(), np.array(msg.position)
 
 
-def test_velocity_command_moves_at_the_commanded_rate(client) -> None:  # noqa: ANN001
+def test_velocity_command_moves_at_the_commanded_rate(client) -> None:
     """0.1 rad/s of the node's (simulated) time: measured against the joint states' stamps, so
     a node that lags on a loaded machine still shows the rate."""
     t0, q0 = _stamped_state(client)
@@ -258,7 +258,7 @@ def test_velocity_command_moves_at_the_commanded_rate(client) -> None:  # noqa: 
     assert abs(moved[0]) < max(locked, 1e-3) and abs(moved[2]) < max(locked, 1e-3)
 
 
-def test_wrong_length_joint_move_is_refused(client) -> None:  # noqa: ANN001
+def test_wrong_length_joint_move_is_refused(client) -> None:
     rospy = import_ros("rospy")
     time.sleep(0.2)  # let any earlier motion settle
     before = client._full_positions()
@@ -269,7 +269,7 @@ def test_wrong_length_joint_move_is_refused(client) -> None:  # noqa: ANN001
     np.testing.assert_allclose(client._full_positions(), before, atol=still)
 
 
-def test_efforts_are_the_commanded_torques(client) -> None:  # noqa: ANN001
+def test_efforts_are_the_commanded_torques(client) -> None:
     """MuJoCo: gravity compensation holds the arm up; the kinematic arm has no torques."""
     rospy = import_ros("rospy")
     from sensor_msgs.msg import JointState
@@ -280,7 +280,7 @@ def test_efforts_are_the_commanded_torques(client) -> None:  # noqa: ANN001
 
 
 @pytest.mark.parametrize("sim_wam", ["mujoco"], indirect=True)
-def test_camera_topics_match_a_direct_render(client) -> None:  # noqa: ANN001
+def test_camera_topics_match_a_direct_render(client) -> None:
     """The sim camera's frames equal a render of the same state here (depth within its noise)."""
     from uvs.ros.camera_topics import RosCamera
     from uvs.runs.build import demo_world
@@ -304,7 +304,7 @@ def test_camera_topics_match_a_direct_render(client) -> None:  # noqa: ANN001
     assert np.median(np.abs(frame.depth[valid] - z) / (0.001 * z**2 + 0.001)) < 1.5
 
 
-def test_client_rejects_bad_commands(client) -> None:  # noqa: ANN001
+def test_client_rejects_bad_commands(client) -> None:
     from uvs.errors import ParameterError
 
     with pytest.raises(ParameterError, match="qdot"):
@@ -315,7 +315,7 @@ def test_client_rejects_bad_commands(client) -> None:  # noqa: ANN001
         client.move_to(np.array([5.0, 0.0, 0.0]))
 
 
-def test_hold_false_idles_and_hold_true_holds_again(client) -> None:  # noqa: ANN001
+def test_hold_false_idles_and_hold_true_holds_again(client) -> None:
     """hold_joint_pos(false) as wam.idle(): the MuJoCo arm, left to gravity compensation, coasts
     on when a velocity stream ends (the kinematic arm, without dynamics, stays where it is);
     hold_joint_pos(true) holds it again."""
@@ -349,7 +349,7 @@ def test_hold_false_idles_and_hold_true_holds_again(client) -> None:  # noqa: AN
     assert drift < SLACK[client.physics][0]
 
 
-def test_gravity_comp_false_lets_the_idle_mujoco_arm_fall(client) -> None:  # noqa: ANN001
+def test_gravity_comp_false_lets_the_idle_mujoco_arm_fall(client) -> None:
     """gravity_comp(false) with hold_joint_pos(false): nothing holds the shoulder up (on MuJoCo;
     the kinematic arm has no gravity); gravity_comp(true) and hold again restore it."""
     rospy = import_ros("rospy")
@@ -387,7 +387,7 @@ time.sleep(60)
 """
 
 
-def test_killed_client_makes_the_node_hold(client, tmp_path: Path) -> None:  # noqa: ANN001
+def test_killed_client_makes_the_node_hold(client, tmp_path: Path) -> None:
     """After the last jnt_vel_cmd the node holds within 0.3 s + one control period."""
     script = tmp_path / "victim.py"
     script.write_text(KILLED_CLIENT)
@@ -648,12 +648,12 @@ class _SlowTracker:
     def __init__(self, seconds: float):
         self.seconds, self.seen = seconds, []
 
-    def initialize(self, frame, region: np.ndarray) -> None:  # noqa: ANN001
+    def initialize(self, frame, region: np.ndarray) -> None:
         self.point = np.asarray(region, float).reshape(1, 2)
 
     reinitialize = initialize
 
-    def update(self, frame):  # noqa: ANN001, ANN201
+    def update(self, frame):
         from uvs.protocols import TrackState
 
         time.sleep(self.seconds)
@@ -904,7 +904,7 @@ def test_real_time_drops_frames_instead_of_slowing_the_clock(ros_node: None) -> 
     )
     publish, clock = node.camera.publisher.publish, sim.world.clock
 
-    def slow_publish(frame, stamp) -> None:  # noqa: ANN001
+    def slow_publish(frame, stamp) -> None:
         while clock.now() < hold and not rospy.is_shutdown():
             time.sleep(0.01)
         publish(frame, stamp)
@@ -998,7 +998,7 @@ def test_gui_run_waits_on_the_arms_clock() -> None:
     class Features:
         looks = 0
 
-        def latest(self, _newer_than, timeout):  # noqa: ANN001, ANN202
+        def latest(self, _newer_than, timeout):
             assert timeout == 0.0  # never waits on the wall clock
             Features.looks += 1
 

@@ -50,7 +50,7 @@ def graph() -> Iterator[Graph]:
         os.environ.update(saved)
 
 
-def _wait(condition, timeout: float, step: float = 0.01) -> bool:  # noqa: ANN001
+def _wait(condition, timeout: float, step: float = 0.01) -> bool:
     deadline = time.monotonic() + timeout
     while not condition():
         if time.monotonic() > deadline:
@@ -222,7 +222,7 @@ class _Numbered:
         return TrackState(point, point[0], True, 1.0)
 
 
-def _pump(publisher, numbered: _Numbered, stamps: dict, running: threading.Event) -> None:  # noqa: ANN001
+def _pump(publisher, numbered: _Numbered, stamps: dict, running: threading.Event) -> None:
     """Numbered frames at 30 Hz while ``running``; ``stamps[n]`` is frame n's stamp."""
     n = 0
     while running.is_set():

@@ -27,6 +27,7 @@ except ImportError as exc:  # pragma: no cover - depends on the machine
 
 from uvs.clock import OBSERVING, SimClock
 from uvs.errors import ParameterError
+from uvs.features.live import StaleFrames
 from uvs.robots import ActiveSubset, robot
 from uvs.ros2 import segments
 from uvs.ros2.arm import SETTLED, DriverFault, Ros2Arm, StaleData, move_time
@@ -105,7 +106,7 @@ def lab(graph: Graph, active: str, interface: str, name: str) -> Iterator[tuple]
         sim.close()
 
 
-def _wait(condition, timeout: float, step: float = 0.01) -> bool:  # noqa: ANN001
+def _wait(condition, timeout: float, step: float = 0.01) -> bool:
     deadline = time.monotonic() + timeout
     while not condition():
         if time.monotonic() > deadline:
@@ -119,7 +120,7 @@ def _publishers(graph: Graph, topic: str, node: str) -> int:
     return sum(info.node_name == node for info in probe.get_publishers_info_by_topic(topic))
 
 
-def test_segments_move_the_arm_by_qdot_t_and_it_rests_after_a_stop_under_load(graph) -> None:  # noqa: ANN001
+def test_segments_move_the_arm_by_qdot_t_and_it_rests_after_a_stop_under_load(graph) -> None:
     """Trajectory interface, two CPU hogs beside it: the arm moves at the commanded velocity
     (the slope of its true positions, on the simulation's clock) and rests within a ramp of the
     stop; only the trajectory controller is ever commanded."""
@@ -232,6 +233,35 @@ def test_a_trajectory_move_takes_the_time_the_speed_sets(graph: Graph) -> None:
         errors = [(t, np.max(abs(q[idx] - target))) for t, q in trace.samples if t > start]
         arrived = next(t for t, e in errors if e < 1e-6)
         assert planned - 0.01 < arrived - start < planned + LATE
+
+
+@pytest.mark.parametrize("interface", ["trajectory", "velocity"])
+def test_a_watch_that_fails_mid_move_brings_the_arm_to_rest_at_once(
+    graph: Graph, interface: str
+) -> None:
+    """A watch (the node's camera staleness) that starts failing during a long move: move_to
+    raises that fault, and the arm is at rest within a stop's ramp (+ a message's flight) of
+    it, far short of the target, on the simulation's clock."""
+    lost = threading.Event()
+
+    def camera() -> None:
+        if lost.is_set():
+            raise StaleFrames("the camera's newest frame is 0.60 s old (limit 0.5 s)")
+
+    name = f"watched_{interface}"
+    with lab(graph, interface, interface, name) as (_sim, trace, arm):
+        arm.watches.append(camera)
+        arm.speed = 0.1
+        start_q = arm.joint_positions()
+        target = start_q + np.array([0.4, 0.0, 0.0])
+        timer = threading.Timer(0.8, lost.set)
+        timer.start()
+        with pytest.raises(StaleFrames):
+            arm.move_to(target)
+        failed = trace.now()
+        assert _wait(lambda: trace.now() > failed + 1.0, 20.0)
+        assert trace.at_rest_since() <= failed + segments.RAMP + LATE
+        assert abs(trace.at(failed + 1.0)[JOINTS[0]] - target[0]) > 0.1  # stopped on the way
 
 
 def test_a_wrong_or_inactive_controller_is_named_with_how_to_activate_it(graph: Graph) -> None:

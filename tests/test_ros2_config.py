@@ -61,7 +61,7 @@ def graph() -> Iterator[Graph]:
         os.environ.update(saved)
 
 
-def _wait(condition, timeout: float, step: float = 0.01) -> bool:  # noqa: ANN001
+def _wait(condition, timeout: float, step: float = 0.01) -> bool:
     deadline = time.monotonic() + timeout
     while not condition():
         if time.monotonic() > deadline:
@@ -70,7 +70,7 @@ def _wait(condition, timeout: float, step: float = 0.01) -> bool:  # noqa: ANN00
     return True
 
 
-def _call(node, kind, name: str, request, timeout: float = 10.0):  # noqa: ANN001, ANN202
+def _call(node, kind, name: str, request, timeout: float = 10.0):
     """Call service ``name`` from ``node`` (spinning in its own thread); the response."""
     client = node.create_client(kind, name)
     try:
@@ -123,7 +123,7 @@ def test_the_lab_names_reach_the_controllers_through_set() -> None:
     assert controllers.position_topic == "forward_position_controller/commands"
 
 
-def _args(*pairs: str):  # noqa: ANN202 (argparse.Namespace)
+def _args(*pairs: str):
     import argparse
 
     return argparse.Namespace(overrides=list(pairs))
@@ -438,7 +438,7 @@ def test_the_launch_file_declares_its_arguments_and_passes_the_given_ones() -> N
     assert 'executable="uvs_servo"' in LAUNCH.read_text()
     space: dict = {}
     source = ast.Module([ast.Import([ast.alias("shlex")]), functions["servo_arguments"]], [])
-    exec(compile(ast.fix_missing_locations(source), str(LAUNCH), "exec"), space)  # noqa: S102
+    exec(compile(ast.fix_missing_locations(source), str(LAUNCH), "exec"), space)
     flags = space["servo_arguments"]("ur5e", "velocity", "left_", "", "--gui --out 'my runs'")
     assert flags == [
         "--robot",

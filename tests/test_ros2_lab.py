@@ -45,10 +45,10 @@ class Traced:
         self.arm, self.trace, self.follows, self.stops = arm, [], [], []
         arm.clock.subscribe(lambda dt: self.trace.append((arm.clock.now() + dt, arm._q.copy())))
 
-    def __getattr__(self, name: str):  # noqa: ANN204
+    def __getattr__(self, name: str):
         return getattr(self.arm, name)
 
-    def follow(self, path) -> None:  # noqa: ANN001
+    def follow(self, path) -> None:
         self.follows.append(self.arm.clock.now())
         self.arm.follow(path)
 
@@ -100,7 +100,7 @@ def lab(graph: Graph, request: pytest.FixtureRequest) -> Iterator[tuple[Traced, 
         sim.close()
 
 
-def publisher(graph: Graph, kind, topic: str):  # noqa: ANN001, ANN201
+def publisher(graph: Graph, kind, topic: str):
     pub = graph.node("lab_commands").create_publisher(kind, topic, 10)
     assert _wait(lambda: pub.get_subscription_count() > 0, 10.0)
     return pub
@@ -120,7 +120,7 @@ def trajectory(*points: JointTrajectoryPoint, names: list[str] = NAMES) -> Joint
     return JointTrajectory(joint_names=names, points=list(points))
 
 
-def hermite(s: float, T: float, q0, v0, q1, v1) -> np.ndarray:  # noqa: ANN001
+def hermite(s: float, T: float, q0, v0, q1, v1) -> np.ndarray:
     """The cubic Hermite basis at fraction ``s`` of a ``T`` s segment."""
     h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
     h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
@@ -141,7 +141,7 @@ def test_segments_with_accelerations_are_quintic() -> None:
     assert path.at(2.5) == (pytest.approx([1.0]), pytest.approx([0.0]))
 
 
-def test_a_trajectory_is_followed_in_its_time_under_load(lab, graph: Graph) -> None:  # noqa: ANN001
+def test_a_trajectory_is_followed_in_its_time_under_load(lab, graph: Graph) -> None:
     """Two CPU hogs beside it: from rest, a cubic segment to a point with velocities in 1 s, then
     a linear one to a point with positions only at 2 s; the true positions at mid-segment are the
     interpolation's, the arm is at the last point at 2 s and holds it."""
@@ -164,7 +164,7 @@ def test_a_trajectory_is_followed_in_its_time_under_load(lab, graph: Graph) -> N
 
 
 def test_a_new_trajectory_replaces_the_running_one_from_where_the_arm_is(
-    lab,  # noqa: ANN001
+    lab,
     graph: Graph,
 ) -> None:
     """A 3 s trajectory replaced 1 s in by a 1 s one: the second starts from the arm's state
@@ -189,7 +189,7 @@ def test_a_new_trajectory_replaces_the_running_one_from_where_the_arm_is(
     assert max(q[0] for _, q in arm.trace) < far[0] - 0.1
 
 
-def test_an_empty_trajectory_is_refused_and_the_running_one_goes_on(lab, graph: Graph) -> None:  # noqa: ANN001
+def test_an_empty_trajectory_is_refused_and_the_running_one_goes_on(lab, graph: Graph) -> None:
     """As ros2_controllers' (Humble on): "Empty trajectory received." is a refusal, not a stop."""
     arm, sim = lab
     q0 = arm.joint_positions()
@@ -208,7 +208,7 @@ def test_an_empty_trajectory_is_refused_and_the_running_one_goes_on(lab, graph: 
 
 @pytest.mark.parametrize("lab", ["trajectory", "velocity"], indirect=True)
 def test_commands_to_the_inactive_controller_do_not_move_the_arm(
-    lab,  # noqa: ANN001
+    lab,
     graph: Graph,
     caplog: pytest.LogCaptureFixture,
 ) -> None:
@@ -233,7 +233,7 @@ def test_commands_to_the_inactive_controller_do_not_move_the_arm(
 
 @pytest.mark.parametrize("lab", ["velocity"], indirect=True)
 def test_the_forward_velocity_controller_keeps_the_last_command_forever(
-    lab,  # noqa: ANN001
+    lab,
     graph: Graph,
 ) -> None:
     """One command and nothing after it: the arm goes on at that velocity (no timeout, as
@@ -250,7 +250,7 @@ def test_the_forward_velocity_controller_keeps_the_last_command_forever(
     assert arm.joint_positions()[0] - q0[0] > 0.29
 
 
-def test_refused_trajectories_do_not_move_the_arm(lab, graph: Graph) -> None:  # noqa: ANN001
+def test_refused_trajectories_do_not_move_the_arm(lab, graph: Graph) -> None:
     arm, sim = lab
     q0 = arm.joint_positions()
     pub = publisher(graph, JointTrajectory, TRAJECTORY)
@@ -293,7 +293,7 @@ def test_joint_states_carry_the_tf_prefix_in_sorted_order(graph: Graph) -> None:
 
 
 @pytest.fixture
-def mujoco_lab(graph: Graph, request: pytest.FixtureRequest):  # noqa: ANN201
+def mujoco_lab(graph: Graph, request: pytest.FixtureRequest):
     """The MuJoCo world behind the simulated controllers (``active`` as the param), images
     best-effort; yields (system, follows: simulated times of the arm's ``follow`` calls,
     colour images heard by a SENSOR_DATA subscriber)."""
@@ -325,7 +325,7 @@ def mujoco_lab(graph: Graph, request: pytest.FixtureRequest):  # noqa: ANN201
 @pytest.mark.slow
 @pytest.mark.parametrize("mujoco_lab", ["trajectory"], indirect=True)
 def test_the_mujoco_lab_tracks_a_trajectory_in_its_time_and_its_camera_unplugs(
-    mujoco_lab,  # noqa: ANN001
+    mujoco_lab,
     graph: Graph,
 ) -> None:
     """The world's controller (the physics underneath) tracks a 1 s trajectory from rest: at
@@ -355,7 +355,7 @@ def test_the_mujoco_lab_tracks_a_trajectory_in_its_time_and_its_camera_unplugs(
 @pytest.mark.slow
 @pytest.mark.parametrize("mujoco_lab", ["velocity"], indirect=True)
 def test_the_mujoco_forward_velocity_controller_never_times_out(
-    mujoco_lab,  # noqa: ANN001
+    mujoco_lab,
     graph: Graph,
 ) -> None:
     """One command: 2 s later the arm still moves at it (the world's own 0.3 s timeout is

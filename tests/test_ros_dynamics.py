@@ -31,7 +31,7 @@ pytestmark = [pytest.mark.ros, pytest.mark.slow]
 SEED, COUNT = 4, 2
 
 
-def _rests_at(data, q: np.ndarray) -> bool:  # noqa: ANN001 (Dataset)
+def _rests_at(data, q: np.ndarray) -> bool:
     """Whether the recorded arm stood still at ``q`` at some sample."""
     near = np.max(np.abs(data.position - q), axis=1) < 5e-3
     still = np.linalg.norm(data.velocity, axis=1) < 2e-2

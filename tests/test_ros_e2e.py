@@ -26,7 +26,7 @@ if subprocess.run(["which", "rosmaster"], capture_output=True).returncode != 0: 
 pytestmark = pytest.mark.ros
 
 
-def _uvs(*args: str, env: dict[str, str] | None = None, timeout: float = 30.0):  # noqa: ANN202
+def _uvs(*args: str, env: dict[str, str] | None = None, timeout: float = 30.0):
     return subprocess.run(
         [sys.executable, "-m", "uvs.cli.main", "ros", *args],
         env={**os.environ, **(env or {})},

@@ -37,7 +37,7 @@ def test_the_parameter_file_is_the_toml_example() -> None:
     assert params == load_config("wam_3dof_ros")
 
 
-def _env(system, tmp_path: Path) -> dict[str, str]:  # noqa: ANN001
+def _env(system, tmp_path: Path) -> dict[str, str]:
     """The graph's environment, uvs's Python first on PATH (as an activated virtualenv), the
     package on ROS_PACKAGE_PATH (as in a catkin workspace)."""
     path = f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"

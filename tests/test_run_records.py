@@ -131,7 +131,7 @@ def test_the_summary_has_the_live_features_frame_report(tmp_path: Path):
     frames = {"frames_received": 9, "frames_tracked": 8, "frames_skipped": 1}
 
     class Reporting:
-        def __init__(self, source):  # noqa: ANN001
+        def __init__(self, source):
             self.source, self.size = source, source.size
 
         def measure(self) -> np.ndarray:

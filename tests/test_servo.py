@@ -345,7 +345,7 @@ def test_servo_follows_a_target_source_that_moves():
         def on_plan(self, _path: np.ndarray, goal: np.ndarray) -> None:
             plans.append(goal)
 
-        def on_step(self, record) -> None:  # noqa: ANN001
+        def on_step(self, record) -> None:
             if record.step == 3:
                 holder.arm.move_to(q_moved)
 
@@ -372,7 +372,7 @@ def test_a_target_source_lost_near_the_end_keeps_its_last_position():
     class HiddenAfterStep5:
         steps = 0
 
-        def on_step(self, record) -> None:  # noqa: ANN001
+        def on_step(self, record) -> None:
             self.steps = record.step
 
     counter = HiddenAfterStep5()

@@ -104,7 +104,7 @@ class Logged:
     def __init__(self, arm: SimArm):
         self.arm, self.log = arm, []
 
-    def __getattr__(self, name: str):  # noqa: ANN204
+    def __getattr__(self, name: str):
         return getattr(self.arm, name)
 
     def move_to(self, q: np.ndarray, blocking: bool = True) -> None:

@@ -212,9 +212,9 @@ def test_a_target_sliding_behind_a_smooth_occluder_is_tracked_while_enough_shows
     off sooner."""
     image = picture("gravel")
     pipe = slice(250, 480)  # the pipe's top edge: the region's bottom edge on frame 0
-    CELL = 100 / FailureDetector().n  # noqa: N806 (px: a vote cell of the 100 px region)
+    CELL = 100 / FailureDetector().n
 
-    def slide(tracker) -> float:  # noqa: ANN001
+    def slide(tracker) -> float:
         """The least share of the region in view while tracked within the bounds."""
         tracker.initialize(image, SQUARE)
         least = 1.0

@@ -29,7 +29,7 @@ class SimClock:
     """Simulation time. ``sleep`` steps every subscribed system once per period, stage by stage
     (:data:`PHYSICS`, :data:`SENSING`, :data:`OBSERVING`), in subscription order within a stage."""
 
-    def __init__(self, period: float = 0.002):
+    def __init__(self, period: float = 0.002) -> None:
         self.period = positive("period", period)
         self._ticks = 0
         self._systems: list[tuple[int, Callable[[float], None]]] = []
@@ -58,7 +58,7 @@ class RealtimeClock(SimClock):
     Simulation stays deterministic (same ticks, same results); only the pacing differs.
     """
 
-    def __init__(self, period: float = 0.002, speed: float = 1.0):
+    def __init__(self, period: float = 0.002, speed: float = 1.0) -> None:
         super().__init__(period)
         self.speed = positive("speed", speed)
         self._wall_start: float | None = None

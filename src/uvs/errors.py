@@ -16,7 +16,7 @@ import numpy as np
 class ParameterError(ValueError):
     """A parameter has a value outside its allowed range."""
 
-    def __init__(self, name: str, value: Any, allowed: str):
+    def __init__(self, name: str, value: Any, allowed: str) -> None:
         self.name, self.value, self.allowed = name, value, allowed
         super().__init__(f"{name}={_short(value)} is invalid: expected {allowed}")
 
@@ -77,7 +77,7 @@ class Fault(RuntimeError):
 class ConfigError(ValueError):
     """A configuration failed validation; ``problems`` lists every bad field."""
 
-    def __init__(self, problems: list[str]):
+    def __init__(self, problems: list[str]) -> None:
         self.problems = problems
         super().__init__("; ".join(problems))
 

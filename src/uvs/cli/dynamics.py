@@ -2,6 +2,12 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from uvs.dynamics.samples import Samples
+    from uvs.robots import RobotDescription
+
 import argparse
 import sys
 
@@ -167,7 +173,7 @@ def _collect_over_ros(robot, points: np.ndarray, trajectory, seconds: float):  #
     return Dataset(robot.name, robot.names, s.time, s.position, s.velocity, s.effort, meta)
 
 
-def _samples(paths: list[str], robot):
+def _samples(paths: list[str], robot: RobotDescription) -> Samples:
     from uvs.dynamics.dataset import load_dataset
     from uvs.dynamics.samples import samples_from
 

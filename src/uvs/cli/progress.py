@@ -18,7 +18,7 @@ class Progress:
     step lines go to stdout.
     """
 
-    def __init__(self, max_steps: int, stream: IO[str] | None = None):
+    def __init__(self, max_steps: int, stream: IO[str] | None = None) -> None:
         self.max_steps = max_steps
         self.stream = stream or sys.stderr
         self.live = self.stream.isatty()

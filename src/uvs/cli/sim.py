@@ -67,7 +67,7 @@ def compose(frames: list[Frame], depth: bool) -> np.ndarray:
 class FrameSink:
     """Writes RGB images to an H.264 MP4 (``.mp4`` path) or numbered PNGs in a folder."""
 
-    def __init__(self, out: Path, fps: float):
+    def __init__(self, out: Path, fps: float) -> None:
         self.out, self.count = out, 0
         video = out.suffix.lower() == ".mp4"
         try:

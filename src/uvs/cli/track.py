@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -98,7 +99,7 @@ def parse_region(args: argparse.Namespace) -> np.ndarray:
     return _numbers("point", args.point, 2)
 
 
-def open_source(source: str):
+def open_source(source: str) -> Any:  # a frame stream (webcam, RealSense, video, images)
     """Frames from ``webcam:N``, an image folder or a video file."""
     if source.startswith("webcam:"):
         index = source.split(":", 1)[1]

@@ -20,7 +20,7 @@ log = logging.getLogger(__name__)
 class DegenerateJacobianError(RuntimeError):
     """No active joint moves the tracked point: the run cannot go on."""
 
-    def __init__(self, joints: list[str], norms: np.ndarray, jacobian: np.ndarray):
+    def __init__(self, joints: list[str], norms: np.ndarray, jacobian: np.ndarray) -> None:
         self.joints, self.norms, self.jacobian = joints, norms, jacobian
         super().__init__(
             f"no active joint moves the tracked point ({', '.join(joints)}: column norm "

@@ -108,7 +108,7 @@ class Servo:
         exploration: JacobianConfig | None = None,
         stop: StopSignal | None = None,
         safety: SafetyConfig | None = None,
-    ):
+    ) -> None:
         if source.size != layout.size:
             raise ParameterError("source", source.size, f"{layout.size} features, as the layout")
         self.arm = SafeArm.around(arm, safety)
@@ -477,7 +477,7 @@ class Servo:
 class _Waiting:
     """The servo's features as the exploration measures them: lost features are waited for."""
 
-    def __init__(self, servo: Servo):
+    def __init__(self, servo: Servo) -> None:
         self.servo, self.size = servo, servo.source.size
 
     def measure(self) -> np.ndarray:

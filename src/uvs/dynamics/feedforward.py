@@ -27,7 +27,7 @@ from uvs.sim.mujoco import mujoco
 class ComputedTorque:
     """Feed-forward torque of ``model`` at the controller's references (one tick per call)."""
 
-    def __init__(self, model: TorqueModel, dt: float, accel_cutoff: float = 60.0):
+    def __init__(self, model: TorqueModel, dt: float, accel_cutoff: float = 60.0) -> None:
         self.model, self.dt = model, positive("dt", dt)
         self._gain = 1.0 - np.exp(-positive("accel_cutoff", accel_cutoff) * dt)
         self._qd_prev: np.ndarray | None = None

@@ -39,7 +39,7 @@ MAX_EPOCHS = 100_000
 class TorchMissing(ImportError):
     """Training a network needs PyTorch, which is not installed."""
 
-    def __init__(self, kind: str):
+    def __init__(self, kind: str) -> None:
         super().__init__(
             f"training {kind} needs PyTorch, which is not installed: {INSTALL} "
             "(in a checkout, ./dev.sh uvs dynamics ... installs it)"
@@ -82,7 +82,7 @@ class MLPModel(TorqueModel):
         max_epochs: int = 150,
         patience: int = 10,
         max_samples: int = 300_000,
-    ):
+    ) -> None:
         super().__init__(robot)
         self.hidden = option("hidden", hidden, int, 1, MAX_HIDDEN)
         self.batch = option("batch", batch, int, 1, MAX_SAMPLES)
@@ -97,7 +97,9 @@ class MLPModel(TorqueModel):
         keys = ("hidden", "lr", "batch", "max_epochs", "patience", "max_samples")
         return {k: getattr(self, k) for k in keys}
 
-    def fit(self, train: Samples, val: Samples, seed: int = 0, progress: bool = False):
+    def fit(
+        self, train: Samples, val: Samples, seed: int = 0, progress: bool = False
+    ) -> Any:  # the fitted model (self's kind)
         self._check(train)
         trainer = training(self.kind)
         train = strided(train, self.max_samples)
@@ -159,14 +161,16 @@ class HybridModel(MLPModel):
 
     def __init__(
         self, robot: RobotDescription, physics: dict[str, Any] | None = None, **network: Any
-    ):
+    ) -> None:
         self.physics = PhysicsModel(robot, **(physics or {}))
         super().__init__(robot, **network)
 
     def config(self) -> dict[str, Any]:
         return super().config() | {"physics": self.physics.config()}
 
-    def fit(self, train: Samples, val: Samples, seed: int = 0, progress: bool = False):
+    def fit(
+        self, train: Samples, val: Samples, seed: int = 0, progress: bool = False
+    ) -> Any:  # the fitted model (self's kind)
         training(self.kind)  # before the physics fit: say at once that torch is missing
         train = strided(train, self.max_samples)
         self.physics.fit(train, val, seed)

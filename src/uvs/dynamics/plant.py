@@ -128,7 +128,7 @@ class SimulatedWam:
         start: Sequence[float] | None = None,
         move_speed: float = 1.0,
         move_accel: float = 1.5,
-    ):
+    ) -> None:
         self.robot = robot
         self.model = build_model(robot, props=False, dynamics=dynamics)
         self.drive = drive

@@ -22,7 +22,7 @@ from uvs.errors import ParameterError, in_range, positive
 class _Log:
     """Samples of a running arm at ``rate`` Hz: each tick at or after the next sample time."""
 
-    def __init__(self, rate: float):
+    def __init__(self, rate: float) -> None:
         self.period = 1.0 / positive("rate", rate)
         self.rows: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []
         self._next = -np.inf
@@ -33,7 +33,12 @@ class _Log:
             self._next = max(self._next + self.period, t)
 
     def dataset(
-        self, robot: str, names: tuple[str, ...], noise: SensorNoise | None, rng, meta
+        self,
+        robot: str,
+        names: tuple[str, ...],
+        noise: SensorNoise | None,
+        rng: np.random.Generator,
+        meta: dict,
     ) -> Dataset:
         t = np.array([r[0] for r in self.rows])
         q, qd, tau = (np.array([r[i] for r in self.rows]) for i in (1, 2, 3))

@@ -36,7 +36,7 @@ class TorqueModel(ABC):
     kind: ClassVar[str]
     needs_torch: ClassVar[bool] = False  # fitting does (prediction never)
 
-    def __init__(self, robot: RobotDescription):
+    def __init__(self, robot: RobotDescription) -> None:
         self.robot = robot
 
     @abstractmethod
@@ -94,7 +94,9 @@ class MeanModel(TorqueModel):
 
     kind = "mean"
 
-    def fit(self, train: Samples, val: Samples, seed: int = 0, progress: bool = False):
+    def fit(
+        self, train: Samples, val: Samples, seed: int = 0, progress: bool = False
+    ) -> Any:  # the fitted model (self's kind)
         self._check(train)
         self.mean = train.torques().mean(axis=0)
         return self
@@ -118,7 +120,9 @@ class LinearModel(TorqueModel):
 
     kind = "linear"
 
-    def fit(self, train: Samples, val: Samples, seed: int = 0, progress: bool = False):
+    def fit(
+        self, train: Samples, val: Samples, seed: int = 0, progress: bool = False
+    ) -> Any:  # the fitted model (self's kind)
         self._check(train)
         self.weights = np.linalg.lstsq(_linear_inputs(train), train.torques(), rcond=None)[0]
         return self
@@ -150,7 +154,7 @@ class PhysicsModel(TorqueModel):
 
     def __init__(
         self, robot: RobotDescription, coulomb_width: float = 0.01, max_samples: int = 100_000
-    ):
+    ) -> None:
         super().__init__(robot)
         self.coulomb_width = option("coulomb_width", coulomb_width, float, 1e-9, 1e3)
         self.max_samples = option("max_samples", max_samples, int, 1, MAX_SAMPLES)
@@ -177,7 +181,9 @@ class PhysicsModel(TorqueModel):
                 axis=2,
             )
 
-    def fit(self, train: Samples, val: Samples, seed: int = 0, progress: bool = False):
+    def fit(
+        self, train: Samples, val: Samples, seed: int = 0, progress: bool = False
+    ) -> Any:  # the fitted model (self's kind)
         self._check(train)
         sub = strided(train, self.max_samples)
         tau = sub.torques()

@@ -19,7 +19,7 @@ STATISTICS = ("x_mean", "x_std", "y_mean", "y_std")
 class Network(nn.Module):
     """``inputs -> hidden tanh -> outputs`` (linear output), on standardised values."""
 
-    def __init__(self, inputs: int, hidden: int, outputs: int):
+    def __init__(self, inputs: int, hidden: int, outputs: int) -> None:
         super().__init__()
         self.hidden, self.out = nn.Linear(inputs, hidden), nn.Linear(hidden, outputs)
         for name in STATISTICS:

@@ -109,7 +109,7 @@ class FaultyArm:
         move: Effect | None = None,
         velocity: Effect | None = None,
         clock: Any = None,
-    ):
+    ) -> None:
         self.driver, self.window = driver, window
         self.dof, self.active_joints = driver.dof, driver.active_joints
         self.joint_names, self.limits = driver.joint_names, driver.limits
@@ -157,7 +157,7 @@ class FaultySource:
     """A :class:`~uvs.protocols.FeatureSource` whose measurements ``effect`` changes while
     ``window`` is active (other attributes are the wrapped source's)."""
 
-    def __init__(self, source: Any, clock: Any, window: Window, effect: Effect):
+    def __init__(self, source: Any, clock: Any, window: Window, effect: Effect) -> None:
         self.source, self.clock, self.window, self.effect = source, clock, window, effect
         self.size = source.size
         self.memory: dict[str, Any] = {}
@@ -174,7 +174,7 @@ class FaultyCamera:
     """A :class:`~uvs.protocols.Camera` whose frames ``effect`` changes while ``window`` is
     active."""
 
-    def __init__(self, camera: Any, clock: Any, window: Window, effect: Effect):
+    def __init__(self, camera: Any, clock: Any, window: Window, effect: Effect) -> None:
         self.camera, self.clock, self.window, self.effect = camera, clock, window, effect
         self.intrinsics = camera.intrinsics
         self.memory: dict[str, Any] = {}
@@ -188,7 +188,7 @@ class FaultyClock:
     """A simulation clock that stalls (``now`` stops), jumps (``now`` moves by ``offset``) or
     skips its sleeps while ``window`` is active; the simulation itself still ticks."""
 
-    def __init__(self, clock: Any, window: Window, mode: str, offset: float = 0.0):
+    def __init__(self, clock: Any, window: Window, mode: str, offset: float = 0.0) -> None:
         self.inner, self.window, self.mode, self.offset = clock, window, mode, offset
         self.period = clock.period
 

@@ -28,7 +28,7 @@ def _plain(value: Any) -> Any:
 class ResultsFile:
     """The JSONL file at ``path``: :meth:`read` the done episodes, :meth:`append` new ones."""
 
-    def __init__(self, path: Path):
+    def __init__(self, path: Path) -> None:
         self.path = Path(path)
         self._file: IO[str] | None = None
 

@@ -93,7 +93,7 @@ class LiveFeatures:
         depth: bool,
         max_backlog: float = MAX_BACKLOG,
         timeout: float = WAIT,
-    ):
+    ) -> None:
         self.camera, self.max_backlog, self.timeout = camera, max_backlog, timeout
         self.tracked = TrackedFeatures([camera.intrinsics], [tracker], depth=depth)
         self.layout, self.size = self.tracked.layout, self.tracked.size

@@ -34,7 +34,7 @@ class Governor:
     """Speed fractions (0, 1] per set of moving joints, from the pixels per frame a motion made:
     the next motion aims at ``reach / 2`` px per frame."""
 
-    def __init__(self, reach: float = REACH, first: float = FIRST, highest: float = 1.0):
+    def __init__(self, reach: float = REACH, first: float = FIRST, highest: float = 1.0) -> None:
         self.reach = in_range("reach", reach, 0.0, 1e3, low_open=True)
         self.first = in_range("first", first, LOWEST, 1.0)
         self.highest = in_range("highest", highest, LOWEST, 1.0)
@@ -75,7 +75,7 @@ class PacedArm:
     learnt from ``peak_motion()``: the most pixels the tracked point moved between two tracked
     frames since the last call (:meth:`uvs.features.live.LiveFeatures.peak_motion`)."""
 
-    def __init__(self, arm, governor: Governor, peak_motion: Callable[[], float]):  # noqa: ANN001
+    def __init__(self, arm, governor: Governor, peak_motion: Callable[[], float]) -> None:  # noqa: ANN001
         self.arm, self.governor, self.peak_motion = arm, governor, peak_motion
         self._last: tuple[tuple[int, ...], float] | None = None  # the last motion's joints, speed
 

@@ -38,7 +38,7 @@ class TrackedFeatures:
         depth: bool = False,
         clock: Clock | None = None,
         stale_after: float | None = None,
-    ):
+    ) -> None:
         """With ``clock`` and ``stale_after``, frames older than that (on the cameras' clock)
         are :class:`~uvs.protocols.FeatureLost`."""
         if len(intrinsics) != len(trackers) or not trackers:
@@ -126,7 +126,7 @@ class CameraFeed:
     """Pulled cameras pushing into tracked features: call it on every clock tick (it reads each
     camera and pushes the frames it has not seen); a camera that fails marks the features lost."""
 
-    def __init__(self, cameras: Sequence[Camera], features: Sequence[TrackedFeatures]):
+    def __init__(self, cameras: Sequence[Camera], features: Sequence[TrackedFeatures]) -> None:
         self.cameras, self.features = list(cameras), list(features)
 
     def read(self) -> list[Frame]:

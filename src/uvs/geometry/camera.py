@@ -103,7 +103,7 @@ class PinholeCamera:
         intrinsics: Intrinsics,
         R: np.ndarray | None = None,
         C: Sequence[float] | np.ndarray | None = None,
-    ):
+    ) -> None:
         if not isinstance(intrinsics, Intrinsics):
             raise ParameterError("intrinsics", intrinsics, "an Intrinsics instance")
         self.intrinsics = intrinsics
@@ -249,7 +249,7 @@ class OrthographicCamera(PinholeCamera):
 class StereoRig:
     """A set of cameras observing the same scene."""
 
-    def __init__(self, cameras: Sequence[PinholeCamera]):
+    def __init__(self, cameras: Sequence[PinholeCamera]) -> None:
         self.cameras = list(cameras)
         if not self.cameras or not all(isinstance(c, PinholeCamera) for c in self.cameras):
             raise ParameterError("cameras", cameras, "a non-empty sequence of PinholeCamera")

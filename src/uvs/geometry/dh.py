@@ -82,7 +82,7 @@ class DHChain:
         upper: Sequence[float] | np.ndarray,
         base: np.ndarray | None = None,
         tool: np.ndarray | None = None,
-    ):
+    ) -> None:
         self.links = tuple(links)
         if not self.links or not all(isinstance(link, DHLink) for link in self.links):
             raise ParameterError("links", links, "a non-empty sequence of DHLink")

@@ -35,7 +35,7 @@ class Refused(ValueError):
 class Refusals:
     """One topic's refused messages: counted, the last reason kept, logged once a second."""
 
-    def __init__(self, topic: str, interval: float = 1.0):
+    def __init__(self, topic: str, interval: float = 1.0) -> None:
         self.topic, self.interval = topic, interval
         self.count, self.last = 0, ""
         self._logged = -math.inf

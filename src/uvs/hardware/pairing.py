@@ -28,7 +28,7 @@ class FramePairing:
     """Pairs colour and depth images; ``on_frame(stamp, rgb, depth)`` gets each frame, in
     order, in the thread of the image that completed it (one at a time)."""
 
-    def __init__(self, on_frame: Completed, *, depth: bool = True, keep: int = KEEP):
+    def __init__(self, on_frame: Completed, *, depth: bool = True, keep: int = KEEP) -> None:
         self.on_frame, self.want_depth = on_frame, depth
         self.unpaired = 0  # colour images dropped without a depth image
         self._colors: deque[tuple[float, np.ndarray]] = deque(maxlen=keep)

@@ -35,7 +35,7 @@ class RealSense:
         fps: int = 30,
         serial: str | None = None,
         timeout_ms: int = 5000,
-    ):
+    ) -> None:
         for name, value in (("width", width), ("height", height), ("fps", fps)):
             positive(name, value)
         rs = _pyrealsense()

@@ -28,7 +28,7 @@ class Webcam:
         height: int = 480,
         fps: float = 30.0,
         intrinsics: Intrinsics | None = None,
-    ):
+    ) -> None:
         for name, value in (("width", width), ("height", height), ("fps", fps)):
             positive(name, value)
         self._cap = cv2.VideoCapture(device)

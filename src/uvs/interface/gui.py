@@ -91,7 +91,7 @@ class TaskGUI:
         tasks: Mapping[str, TaskKind] = TASK_KINDS,
         poll_ms: int = 30,
         stop: StopSignal | None = None,
-    ):
+    ) -> None:
         if not tasks:
             raise ValueError("at least one task")
         self.camera, self.window, self.tasks, self.poll_ms = camera, window, dict(tasks), poll_ms

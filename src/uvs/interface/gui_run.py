@@ -41,7 +41,7 @@ class GuiRun:
     exploratory motion, still ends).
     """
 
-    def __init__(self, gui: TaskGUI, features: Tracked, goal: np.ndarray, clock: Clock):
+    def __init__(self, gui: TaskGUI, features: Tracked, goal: np.ndarray, clock: Clock) -> None:
         self.gui, self.features, self.goal, self.clock = gui, features, goal, clock
         self.waypoints: np.ndarray | None = None
         self._shown: float | None = None

@@ -30,7 +30,7 @@ class VideoWriter:
     context manager or call :meth:`close`; a writer closed before any frame leaves no file.
     """
 
-    def __init__(self, path: str | Path, fps: float = 30.0, name: str = "video"):
+    def __init__(self, path: str | Path, fps: float = 30.0, name: str = "video") -> None:
         self.path, self.name = Path(path), name
         self.fps = Fraction(positive("fps", fps)).limit_denominator(1001)
         self.frames = 0

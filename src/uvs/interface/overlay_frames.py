@@ -33,7 +33,7 @@ class OverlayFrames(VideoRecorder):
         publish: Publish,
         goal: np.ndarray | None = None,
         on_close: Callable[[], None] = lambda: None,
-    ):
+    ) -> None:
         super().__init__(path=".", layout=layout, goal=goal)
         self.publish, self.on_close, self.published = publish, on_close, 0
 

@@ -43,7 +43,7 @@ class VideoRecorder:
         gif_every: int = 3,
         gui=None,  # noqa: ANN001 (a TaskGUI)
         goal: np.ndarray | None = None,
-    ):
+    ) -> None:
         self.path, self.layout, self.camera = Path(path), layout, camera
         self.goal = None if goal is None else layout.uv(np.asarray(goal, float), camera)[0]
         self.fps, self.gif_every, self.gui = fps, gif_every, gui

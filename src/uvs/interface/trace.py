@@ -11,7 +11,7 @@ class JointTrace:
     """Samples ``arm.joint_positions()`` every ``period`` seconds of the arm's clock (subscribe
     it to a SimClock, or call it from a loop); it only reads."""
 
-    def __init__(self, arm: Arm, period: float = 0.02):
+    def __init__(self, arm: Arm, period: float = 0.02) -> None:
         self.arm, self.period = arm, period
         self.times: list[float] = []
         self.positions: list[np.ndarray] = []

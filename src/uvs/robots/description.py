@@ -120,7 +120,7 @@ class ActiveSubset:
         locked: Sequence[float] | None = None,
         marker: Sequence[float] = (0.0, 0.0, 0.0),
         base: np.ndarray | None = None,
-    ):
+    ) -> None:
         active = tuple(int(i) for i in active)
         if (
             not active

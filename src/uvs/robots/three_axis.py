@@ -38,7 +38,7 @@ class ThreeAxisIK:
 class ThreeAxisArm:
     """WAM joints (1, 2, 4) with a tool point ``forearm`` metres beyond the elbow."""
 
-    def __init__(self, robot: RobotDescription | None = None):
+    def __init__(self, robot: RobotDescription | None = None) -> None:
         self.robot = robot or wam4()
         self.subset = ActiveSubset(self.robot, (0, 1, 3), locked=np.zeros(self.robot.dof))
         self.forearm = self.robot.tool_offset or float(sum(link.d for link in self.robot.links[4:]))

@@ -11,6 +11,7 @@ from __future__ import annotations
 import threading
 import warnings
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -34,7 +35,7 @@ IMAGE_BUFFER_BYTES = 1 << 24  # rospy's socket buffer: above a 640 x 480 image, 
 __all__ = ["CameraPublisher", "RosCamera", "StaleFrames"]
 
 
-def image_message(array: np.ndarray, encoding: str, stamp, frame_id: str):  # noqa: ANN001, ANN201
+def image_message(array: np.ndarray, encoding: str, stamp: Any, frame_id: str) -> Any:
     """A sensor_msgs/Image of ``array`` (rows contiguous)."""
     from sensor_msgs.msg import Image
 
@@ -71,7 +72,7 @@ class CameraPublisher:
 
     def __init__(
         self, namespace: str = "/camera", frame_id: str = "camera", queue: int | None = FRAME_BUFFER
-    ):
+    ) -> None:
         rospy = self._rospy = import_ros("rospy")
         from sensor_msgs.msg import CameraInfo, Image
 
@@ -122,7 +123,7 @@ class RosCamera:
         timeout: float = 5.0,
         stale_after: float = 0.5,
         buffer: int = FRAME_BUFFER,
-    ):
+    ) -> None:
         rospy = import_ros("rospy")
         from sensor_msgs.msg import CameraInfo, Image
 

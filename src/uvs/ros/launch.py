@@ -63,7 +63,7 @@ def use_sim_time(on: bool, uri: str | None = None) -> None:
 class RosSystem:
     """Processes on one master, stopped by PID in reverse start order on ``close``."""
 
-    def __init__(self, address: str, port: int, home: Path):
+    def __init__(self, address: str, port: int, home: Path) -> None:
         self.address, self.port, self.home = address, port, home
         home.mkdir(parents=True, exist_ok=True)
         self.env = {**os.environ, **ros_environment(address, port, home)}

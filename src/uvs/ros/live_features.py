@@ -28,7 +28,7 @@ class LiveFeatures(live.LiveFeatures):
         depth: bool,
         topic: str = POINT_TOPIC,
         max_backlog: float = live.MAX_BACKLOG,
-    ):
+    ) -> None:
         rospy = self._rospy = import_ros("rospy")
         from geometry_msgs.msg import PointStamped
 

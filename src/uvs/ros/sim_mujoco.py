@@ -80,7 +80,7 @@ class SimRealSense:
         camera: str = CAMERA,
         real_time: bool = False,
         ros_time: Callable[[float], float] = lambda instant: instant,
-    ):
+    ) -> None:
         from uvs.sim.mujoco import mujoco
 
         self.world, self.lock, self.rate, self.camera = world, lock, rate, camera
@@ -166,7 +166,7 @@ class MujocoWamNode:
         *,
         sim_time: bool = True,
         real_time: bool = False,
-    ):
+    ) -> None:
         self.sim = sim
         arm = self.sim.arm
         controller = arm.controller

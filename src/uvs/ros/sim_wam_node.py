@@ -69,7 +69,7 @@ class SimWamNode:
         idle: Callable[[], None] | None = None,
         gravity: Callable[[bool], None] | None = None,
         sim_time: bool = True,
-    ):
+    ) -> None:
         self.robot, self.arm, self.ns = robot, arm, namespace.rstrip("/")
         self.sim_time = sim_time
         self._set_gravity = gravity or (lambda _on: None)  # the kinematic arm has no gravity

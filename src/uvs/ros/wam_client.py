@@ -102,7 +102,7 @@ class WamClient:
         connect_timeout: float = 5.0,
         service_timeout: float = 5.0,
         node_name: str | None = "uvs_wam_client",
-    ):
+    ) -> None:
         self.robot, self.ns = robot, namespace.rstrip("/")
         self.dof = robot.dof
         self.active_joints = tuple(int(j) for j in active_joints)

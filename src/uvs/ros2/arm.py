@@ -14,8 +14,10 @@ client's own at ``rate`` Hz of wall time, not an rclpy timer (every executor wak
 process Python under the GIL, which the servo thread's wake-ups then wait on). A controller that
 is not there (nothing subscribes to its topic) or does not bring a move to its target (loaded
 but inactive: exploration moves before any velocity step) is a :class:`DriverFault` naming it
-and the command that activates it. Every wait is bounded; every failure is a
-:class:`~uvs.errors.Fault`.
+and the command that activates it. :attr:`Ros2Arm.watches` (the UVS node adds its camera's
+staleness) run while a move settles and on every stream tick: the first Fault brings the arm to
+rest at once, so a camera lost during a long exploratory move stops it within a tick, not at the
+move's end. Every wait is bounded; every failure is a :class:`~uvs.errors.Fault`.
 
 Joint states (``controllers.joint_states``, picked by name, in any order; other joints ignored)
 are the newest received (:class:`~uvs.ros2.polled.Polled`); their age counts from their
@@ -34,7 +36,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -91,7 +93,7 @@ class Ros2Arm:
         stale_after: float = 0.5,
         connect_timeout: float = 5.0,
         speed: float = 0.5,
-    ):
+    ) -> None:
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Float64MultiArray
         from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
@@ -148,6 +150,9 @@ class Ros2Arm:
         self._sent = np.zeros(self.dof)  # velocity interface: the last velocity sent
         self._moving = False  # trajectory interface: a move may be under way
         self._failure: DriverFault | None = None  # a move's (velocity interface)
+        # checks that raise a Fault when the arm must not go on (e.g. the camera's staleness):
+        # run while a move settles and on every stream tick while a command holds
+        self.watches: list[Callable[[], None]] = []
         self.refused = inputs.Refusals(controllers.joint_states)
         self._states = Polled(node, JointState, controllers.joint_states)
         kind = Float64MultiArray if velocity else JointTrajectory
@@ -292,9 +297,20 @@ class Ros2Arm:
         if blocking:
             self._settle(target, bound)
 
+    def _watch(self) -> None:
+        """Run the watches; the first Fault ends any command (the arm to rest) and is raised."""
+        try:
+            for watch in self.watches:
+                watch()
+        except Fault:
+            with self._lock:
+                self._end()
+            raise
+
     def _settle(self, target: np.ndarray, bound: float) -> None:
         deadline = self._now() + bound
         while True:
+            self._watch()
             now_q = self._full_positions()
             with self._lock:
                 qdot, goal, failure = self._state[2], self._goal, self._failure
@@ -351,6 +367,12 @@ class Ros2Arm:
                 log.error("%s; commands stopped", self._stale(age))
                 self._end()
                 return
+        try:
+            self._watch()
+        except Fault as exc:
+            log.error("%s; commands stopped", exc)
+            return
+        with self._lock:
             if self._goal is not None:
                 self._approach(period)
             elif self._velocity is not None:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import logging
 import threading
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -44,7 +45,7 @@ def seconds(stamp) -> float:  # noqa: ANN001 (builtin_interfaces/Time)
     return stamp.sec + stamp.nanosec * 1e-9
 
 
-def image_message(array: np.ndarray, encoding: str, header):  # noqa: ANN001, ANN201
+def image_message(array: np.ndarray, encoding: str, header: Any) -> Any:
     """A sensor_msgs/Image of ``array`` (rows contiguous) with ``header``."""
     from sensor_msgs.msg import Image
 
@@ -55,7 +56,7 @@ def image_message(array: np.ndarray, encoding: str, header):  # noqa: ANN001, AN
     return msg
 
 
-def camera_info(intrinsics: Intrinsics, header):  # noqa: ANN001, ANN201
+def camera_info(intrinsics: Intrinsics, header: Any) -> Any:
     """sensor_msgs/CameraInfo of an undistorted pinhole camera."""
     from sensor_msgs.msg import CameraInfo
 
@@ -72,7 +73,7 @@ def camera_info(intrinsics: Intrinsics, header):  # noqa: ANN001, ANN201
     )
 
 
-def image_qos(reliability: str = "best_effort"):  # noqa: ANN201 (rclpy QoSProfile)
+def image_qos(reliability: str = "best_effort") -> Any:
     """Images' QoS: "best_effort" realsense2_camera's ``SENSOR_DATA`` (depth 5, volatile), or
     "reliable" (depth :data:`QUEUE`, volatile)."""
     from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
@@ -84,7 +85,7 @@ def image_qos(reliability: str = "best_effort"):  # noqa: ANN201 (rclpy QoSProfi
     return QoSProfile(depth=QUEUE, reliability=ReliabilityPolicy.RELIABLE)
 
 
-def subscription_qos():  # noqa: ANN201 (rclpy QoSProfile)
+def subscription_qos() -> Any:
     """Best-effort, volatile, depth :data:`BACKLOG`: hears reliable and best-effort
     publishers."""
     from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -104,7 +105,7 @@ class CameraPublisher:
         frame_id: str = "camera_color_optical_frame",
         *,
         reliability: str = "reliable",
-    ):
+    ) -> None:
         from sensor_msgs.msg import CameraInfo, Image
 
         ns = namespace.rstrip("/")
@@ -159,7 +160,7 @@ class Ros2Camera:
         depth: bool = True,
         timeout: float = 5.0,
         stale_after: float = 0.5,
-    ):
+    ) -> None:
         from sensor_msgs.msg import CameraInfo, Image
 
         ns = namespace.rstrip("/")

@@ -166,7 +166,7 @@ class Graph:
         *,
         private: bool = True,
         args: Sequence[str] = (),
-    ):
+    ) -> None:
         (use_loopback if private else use_environment)(domain)
         self.use_sim_time = use_sim_time
         rclpy = import_ros2("rclpy")

@@ -57,7 +57,7 @@ class NodeLog(logging.Handler):
     their level (DEBUG ... CRITICAL as rcutils' DEBUG ... FATAL), each level from a line of its
     own: rclpy refuses a call site (file and line) that logs at two severities."""
 
-    def __init__(self, node):  # noqa: ANN001 (rclpy Node)
+    def __init__(self, node) -> None:  # noqa: ANN001 (rclpy Node)
         from rclpy.logging import LoggingSeverity
 
         super().__init__()
@@ -75,7 +75,7 @@ class NodeLog(logging.Handler):
     def emit(self, record: logging.LogRecord) -> None:
         try:
             self._by_level[min(max(record.levelno // 10 - 1, 0), 4)](self.format(record))
-        except Exception:  # noqa: BLE001 (logging must not raise)
+        except Exception:
             self.handleError(record)
 
 
@@ -259,6 +259,7 @@ def connect(
             stale_after=s.stale_after,
         )
         closers.append(camera.close)
+        arm.watches.append(camera.check)  # no motion goes on blind
         if s.gui:
             gui, task = pick_task(s.camera_namespace, camera, s.depth, "uvs ros2 servo")
             closers.append(gui.close)

@@ -32,7 +32,7 @@ class Polled:
     """The newest ``kind`` message on ``topic`` whenever :meth:`take` is called (``node`` must
     be spinning)."""
 
-    def __init__(self, node, kind: type, topic: str):  # noqa: ANN001 (rclpy Node)
+    def __init__(self, node, kind: type, topic: str) -> None:  # noqa: ANN001 (rclpy Node)
         self.node, self.kind, self.topic = node, kind, topic
         self._lock = threading.Lock()
         self._newest: tuple[bytes, float] | None = None

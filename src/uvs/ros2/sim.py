@@ -97,7 +97,7 @@ class SimControl:
         active: str = "trajectory",
         sim_time: bool = False,
         real_time: bool = False,
-    ):
+    ) -> None:
         from rclpy.parameter import Parameter
         from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import JointState

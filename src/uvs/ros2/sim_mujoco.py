@@ -47,7 +47,7 @@ class MujocoSystem:
         image_reliability: str = "reliable",
         sim_time: bool = False,
         real_time: bool = False,
-    ):
+    ) -> None:
         self.world = world
         world.arm.controller.velocity_timeout = math.inf
         self.control = SimControl(

@@ -61,7 +61,7 @@ class JointPath:
     """Positions and velocities in time from ``start`` (at 0) through ``points``; what
     ``follow`` on a simulated arm takes (``at(t)``, ``duration``)."""
 
-    def __init__(self, start: Waypoint, points: Sequence[Waypoint]):
+    def __init__(self, start: Waypoint, points: Sequence[Waypoint]) -> None:
         self.goal, self.duration = points[-1].q.copy(), points[-1].time
         self._starts, self._segments = [], []
         for a, b in zip([start, *points[:-1]], points, strict=True):

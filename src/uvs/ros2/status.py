@@ -36,7 +36,7 @@ class PausableStop(StopSignal):
     which never waits (it is drawn within the arm's waits).
     """
 
-    def __init__(self, halt: Callable[[], None]):
+    def __init__(self, halt: Callable[[], None]) -> None:
         super().__init__()
         self._halt = halt
         self.on_hold: Callable[[bool], None] = lambda _held: None
@@ -78,7 +78,7 @@ class PausableStop(StopSignal):
 class _Nonblocking(StopSignal):
     """A view of a :class:`PausableStop` (its state, not a copy) that never waits."""
 
-    def __init__(self, signal: PausableStop):  # the state is the signal's: no super().__init__
+    def __init__(self, signal: PausableStop) -> None:  # the signal's state: no super().__init__
         self._signal = signal
 
     def request(self, reason: str) -> None:
@@ -97,7 +97,7 @@ class RunStatus:
     """Publishes a run's status on ``node`` and serves its stop and pause (an observer of the
     servo loop: every hook only publishes)."""
 
-    def __init__(self, node, stop: PausableStop):  # noqa: ANN001 (rclpy Node)
+    def __init__(self, node, stop: PausableStop) -> None:  # noqa: ANN001 (rclpy Node)
         from std_msgs.msg import String
         from std_srvs.srv import SetBool, Trigger
 

@@ -223,7 +223,7 @@ def _node_settings(config: RunConfig, task: Task | None) -> dict:
     }
 
 
-def _session_run(config: RunConfig, session, where: str, **extra) -> Run:  # noqa: ANN001
+def _session_run(config: RunConfig, session: Any, where: str, **extra: Any) -> Run:
     """The run of a connected UVS node's ``session`` (ROS 1 or 2)."""
     return Run(
         config,

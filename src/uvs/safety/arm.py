@@ -70,7 +70,7 @@ class SafeArm:
     motion (rad).
     """
 
-    def __init__(self, driver: ArmDriver, config: SafetyConfig | None = None):
+    def __init__(self, driver: ArmDriver, config: SafetyConfig | None = None) -> None:
         if isinstance(driver, SafeArm):
             raise TypeError("the arm is supervised already: use SafeArm.around")
         self._driver = driver

@@ -31,7 +31,9 @@ class WatchedSource:
     still converging by a millimetre a step is not frozen); all 1 without ``weights``.
     """
 
-    def __init__(self, source: FeatureSource, arm: SafeArm, weights: np.ndarray | None = None):
+    def __init__(
+        self, source: FeatureSource, arm: SafeArm, weights: np.ndarray | None = None
+    ) -> None:
         self.source, self.arm = source, arm
         self.clock, self.config = arm.clock, arm.config
         self.size = source.size

@@ -27,7 +27,7 @@ from uvs.sim.scenes import ServoScene
 class _Trapezoid:
     """Straight joint-space line, trapezoidal speed profile along its arc length."""
 
-    def __init__(self, start: np.ndarray, goal: np.ndarray, speed: float, accel: float):
+    def __init__(self, start: np.ndarray, goal: np.ndarray, speed: float, accel: float) -> None:
         self.start, self.goal, self.delta = start, goal.copy(), goal - start
         length = float(np.linalg.norm(self.delta))
         self.length = length
@@ -74,7 +74,7 @@ class SimArm:
         acceleration: float = 10.0,
         move_speed: float = 0.5,
         move_accel: float = 0.5,
-    ):
+    ) -> None:
         self.subset = subset
         self.dof = subset.robot.dof
         self.active_joints = subset.active
@@ -190,7 +190,7 @@ class PointSensor:
         latency: float = 0.0,
         rng: np.random.Generator | None = None,
         point: Callable[[np.ndarray], np.ndarray] | None = None,
-    ):
+    ) -> None:
         for name, value in (
             ("pixel_noise", pixel_noise),
             ("depth_noise", depth_noise),

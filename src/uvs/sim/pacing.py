@@ -42,7 +42,7 @@ class Pacer:
         log_every: float = 5.0,
         name: str = "simulation",
         forget: float = BEHIND,
-    ):
+    ) -> None:
         self.period = positive("period", period)
         self.window = positive("window", window)
         self.report, self.report_every, self.log_every = report, report_every, log_every
@@ -117,7 +117,7 @@ class FollowedClock:
         error: Callable[[str], Exception],
         alive: Callable[[], object] = lambda: None,
         poll: float = 0.005,
-    ):
+    ) -> None:
         self.now, self.stalled, self.alive = now, positive("stalled", stalled), alive
         self._error, self._poll = error, poll
         self._last, self._since = -math.inf, time.monotonic()

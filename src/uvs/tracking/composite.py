@@ -18,7 +18,7 @@ from uvs.tracking.ssm import project, quad_homography
 class Cascade(SearchMethod):
     """Each stage refines the previous stage's result (e.g. PF then FCLK: "PFFC")."""
 
-    def __init__(self, stages: Sequence[SearchMethod]):
+    def __init__(self, stages: Sequence[SearchMethod]) -> None:
         self.stages = list(stages)
 
     def setup(self, image: Image, H: np.ndarray) -> None:
@@ -39,7 +39,7 @@ class Cascade(SearchMethod):
 class Parallel(SearchMethod):
     """Every member searches from the same start; the most similar result wins."""
 
-    def __init__(self, members: Sequence[SearchMethod]):
+    def __init__(self, members: Sequence[SearchMethod]) -> None:
         self.members = list(members)
 
     def setup(self, image: Image, H: np.ndarray) -> None:
@@ -59,7 +59,7 @@ class Parallel(SearchMethod):
 class Pyramid(SearchMethod):
     """Coarse-to-fine: level ``l`` searches the image shrunk by ``scale ** l``, coarsest first."""
 
-    def __init__(self, levels: Sequence[SearchMethod], scale: float = 0.5):
+    def __init__(self, levels: Sequence[SearchMethod], scale: float = 0.5) -> None:
         self.levels, self.scale = list(levels), scale
 
     def _images(self, image: Image) -> list[Image]:
@@ -99,7 +99,7 @@ class PatchGrid(SearchMethod):
         grid: int = 5,
         fit: str = "lmeds",
         ransac_threshold: float = 2.0,
-    ):
+    ) -> None:
         self.model, self.grid = model, grid
         self.fit, self.ransac_threshold = choice("fit", fit, FITS), ransac_threshold
         cell = 1.0 / grid

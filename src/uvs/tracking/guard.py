@@ -97,7 +97,7 @@ class FailureDetector:
         occluded_ncc: float = 0.4,
         contrast: float = 0.35,
         min_original: float = 0.5,
-    ):
+    ) -> None:
         if size % cells:
             raise ValueError("size must be a multiple of cells")
         self.size, self.n, self.blur_sigma = size, cells, blur_sigma

@@ -61,7 +61,9 @@ def _state(
     return TrackState(points, centre, True, float(score))
 
 
-def _placed(arr: np.ndarray, region: np.ndarray, template: np.ndarray, quad: np.ndarray):
+def _placed(
+    arr: np.ndarray, region: np.ndarray, template: np.ndarray, quad: np.ndarray
+) -> np.ndarray:
     """``arr`` with ``template`` (its region at ``quad``) warped onto ``region`` (4, 2): how
     trackers that learn from a frame restart at a new place keeping their first template."""
     h, w = arr.shape[:2]
@@ -85,7 +87,7 @@ class LKTracker:
 
     def __init__(
         self, grid: int = 10, fb_threshold: float = 1.0, window: int = 21, levels: int = 3
-    ):
+    ) -> None:
         self.grid, self.fb_threshold = grid, fb_threshold
         self.params = dict(
             winSize=(window, window),
@@ -149,7 +151,7 @@ class LKTracker:
 class BoxTracker:
     """An OpenCV box tracker (csrt, kcf, mil, mosse) on the region's bounding box."""
 
-    def __init__(self, name: str, point_size: float = 40.0):
+    def __init__(self, name: str, point_size: float = 40.0) -> None:
         if name not in BOX_TRACKERS:
             available = ", ".join(sorted(BOX_TRACKERS)) or "none"
             raise ParameterError(
@@ -208,7 +210,7 @@ class ECCTracker:
         epsilon: float = 1e-4,
         min_score: float = 0.5,
         ssm: str = "homography",
-    ):
+    ) -> None:
         self.criteria = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, max_iterations, epsilon)
         self.min_score = min_score
         self.motion = ECC_SSMS[choice("ssm", ssm, ECC_SSMS)]

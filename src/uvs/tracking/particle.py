@@ -28,7 +28,7 @@ class ParticleFilter(TemplateSearch):
         sigma: float = 6.0,
         anneal: float = 0.7,
         temperature: float = 0.01,
-    ):
+    ) -> None:
         super().__init__(model)
         self.rng, self.particles, self.iterations = rng, particles, iterations
         self.sigma, self.anneal, self.temperature = sigma, anneal, temperature

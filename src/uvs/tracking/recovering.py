@@ -59,7 +59,7 @@ class Recovering:
         redetector: MatchDetector | KeypointDetector | None = None,
         point_size: float = 40.0,
         partial: Tracker | None = None,
-    ):
+    ) -> None:
         self.tracker, self.partial = tracker, partial
         self.detector = detector or FailureDetector()
         self.redetector, self.point_size = redetector, point_size

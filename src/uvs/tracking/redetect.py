@@ -38,7 +38,7 @@ class KeypointDetector:
         min_inliers: int = 10,
         threshold: float = 3.0,
         features: int = 2000,
-    ):
+    ) -> None:
         self.ratio, self.min_inliers, self.threshold = ratio, min_inliers, threshold
         if choice("keypoints", keypoints, KEYPOINTS) == "orb":
             self.features = cv2.ORB_create(nfeatures=features)
@@ -91,7 +91,7 @@ class MatchDetector:
         target: float = 32.0,
         min_score: float = 0.5,
         size: int = 96,
-    ):
+    ) -> None:
         self.scales, self.target, self.min_score, self.size = scales, target, min_score, size
         self.patch = np.empty((0, 0), np.float32)
         self.shape = np.zeros((4, 2))  # the template's own corners about their mean

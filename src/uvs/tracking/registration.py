@@ -34,7 +34,7 @@ class RegistrationTracker:
         blur_sigma: float = 1.0,
         point_size: float = 40.0,
         margin: float = 0.3,
-    ):
+    ) -> None:
         self.search, self.min_score = search, min_score
         self.blur_sigma, self.point_size, self.margin = blur_sigma, point_size, margin
         self.iterations = 0  # of the last update

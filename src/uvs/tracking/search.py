@@ -81,7 +81,7 @@ class TemplateSearch(SearchMethod):
     """A search with its own template on one :class:`Model`; ``weights`` (per grid point, or
     None) restrict the comparison to part of the patch."""
 
-    def __init__(self, model: Model):
+    def __init__(self, model: Model) -> None:
         self.model = model
         self.template = np.empty(0)
         self.template_values = np.empty(0)
@@ -119,7 +119,7 @@ class IterativeSearch(TemplateSearch):
         epsilon: float = 1e-4,
         robust: bool = True,
         min_kept: float = MIN_KEPT,
-    ):
+    ) -> None:
         super().__init__(model)
         self.max_iterations, self.epsilon, self.robust = max_iterations, epsilon, robust
         self.min_kept = min_kept

@@ -108,7 +108,7 @@ def _standard_jacobian(points: np.ndarray) -> np.ndarray:
 class LinearSSM(StateSpaceModel):
     """Affine-type warps ``M(p) = I + sum_k p_k E_k`` (last row 0 0 1): translation ... affine."""
 
-    def __init__(self, name: str, basis: np.ndarray):
+    def __init__(self, name: str, basis: np.ndarray) -> None:
         self.name, self.basis, self.n = name, basis, len(basis)
         self._flat_pinv = np.linalg.pinv(basis.reshape(self.n, 9).T)
 

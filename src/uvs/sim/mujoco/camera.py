@@ -83,7 +83,7 @@ REALSENSE_DEPTH = DepthModel()
 class OffscreenRenderer:
     """An offscreen OpenGL context rendering model cameras to RGB and metric depth."""
 
-    def __init__(self, model: mujoco.MjModel, width: int, height: int):
+    def __init__(self, model: mujoco.MjModel, width: int, height: int) -> None:
         if width > model.vis.global_.offwidth or height > model.vis.global_.offheight:
             raise ParameterError(
                 "resolution",
@@ -157,7 +157,7 @@ class RGBDCamera:
         depth: DepthModel | None = REALSENSE_DEPTH,
         rgb_noise: float = 0.0,
         rng: np.random.Generator | None = None,
-    ):
+    ) -> None:
         model = renderer.model
         names = [model.camera(i).name for i in range(model.ncam)]
         if name not in names:

@@ -48,7 +48,7 @@ def _low_pass_gain(cutoff: np.ndarray | float, dt: float) -> np.ndarray:
 class GravityModel:
     """Gravity torques g(q) of a model, computed on a private MjData with zero velocity."""
 
-    def __init__(self, model: mujoco.MjModel):
+    def __init__(self, model: mujoco.MjModel) -> None:
         self.model, self._data = model, mujoco.MjData(model)
         self._out = np.zeros(model.nv)
 
@@ -76,7 +76,7 @@ class WamController:
         brake_accel: float = 2.0,
         limit_margin: float = 0.02,
         feedforward: FeedForward | None = None,
-    ):
+    ) -> None:
         if robot.position_gains is None or robot.velocity_gains is None:
             raise ParameterError(
                 "robot", robot.name, "a description with position and velocity gains"

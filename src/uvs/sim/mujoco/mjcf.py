@@ -15,6 +15,7 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import cv2
 import numpy as np
@@ -455,6 +456,6 @@ def texture_assets() -> dict[str, bytes]:
     }
 
 
-def build_model(robot: RobotDescription, **kwargs) -> mujoco.MjModel:
+def build_model(robot: RobotDescription, **kwargs: Any) -> mujoco.MjModel:
     """Compile :func:`mjcf` (same keyword arguments)."""
     return mujoco.MjModel.from_xml_string(mjcf(robot, **kwargs), assets=texture_assets())

@@ -7,6 +7,7 @@ region and a reachable target the way a person at the GUI would.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -53,7 +54,7 @@ def facing_face(world: MujocoWorld, camera: str) -> FacePick:
     return FacePick(corners, T[:3, :3].T @ (face - T[:3, 3]))
 
 
-def point_sensor(world: MujocoWorld, tool_point: np.ndarray, **kwargs) -> PointSensor:
+def point_sensor(world: MujocoWorld, tool_point: np.ndarray, **kwargs: Any) -> PointSensor:
     """True projections of a point fixed on the tool (noise and depth as in ``PointSensor``)."""
     scene = world.scene
     subset = ActiveSubset(scene.robot(), scene.active, locked=scene.start, marker=tool_point)

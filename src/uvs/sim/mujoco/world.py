@@ -3,6 +3,9 @@ rendered RGB-D cameras, all on one simulation clock.
 
 ``MujocoWorld.build`` takes the same arguments as ``GeometricWorld.build`` (plus MuJoCo's own),
 so the servo loop and the experiments run on it unchanged.
+
+Long because the arm (an ``ArmDriver`` on the controller), the site kinematics, the model's point
+sensor, the occluder's motion and the world that builds them share one model and one clock.
 """
 
 from __future__ import annotations
@@ -10,6 +13,7 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -39,7 +43,7 @@ CAMERA_SETS = {1: ("center",), 2: ("left", "right")}
 class SiteKinematics:
     """World position of a model site at any joint configuration (a private MjData)."""
 
-    def __init__(self, model: mujoco.MjModel, site: str):
+    def __init__(self, model: mujoco.MjModel, site: str) -> None:
         self.model, self._data, self._site = model, mujoco.MjData(model), model.site(site).id
 
     def __call__(self, q_full: np.ndarray) -> np.ndarray:
@@ -92,7 +96,7 @@ class MujocoArm:
         clock: SimClock,
         *,
         steps: bool = True,
-    ):
+    ) -> None:
         self.subset, self.controller, self.clock = subset, controller, clock
         self.model, self.data = controller.model, controller.data
         self.dof = subset.dof
@@ -195,8 +199,8 @@ class ModelPointSensor(PointSensor):
     """
 
     def __init__(
-        self, arm: MujocoArm, cameras: Sequence[PinholeCamera], site: str = "marker", **kwargs
-    ):
+        self, arm: MujocoArm, cameras: Sequence[PinholeCamera], site: str = "marker", **kwargs: Any
+    ) -> None:
         self._site = SiteKinematics(arm.model, site)
         super().__init__(arm, cameras, point=lambda q: self._site(arm.subset.expand(q)), **kwargs)
 
