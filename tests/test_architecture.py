@@ -1,5 +1,5 @@
-"""The map's rules hold in the code: import layers and no cycles (``.importlinter``), and no
-module over 300 lines without a reason in its docstring."""
+"""The map's rules hold in the code: import layers and no cycles (``.importlinter``), no module
+over 300 lines without a reason in its docstring, and ruff's rules (pyproject.toml) everywhere."""
 
 from __future__ import annotations
 
@@ -12,7 +12,9 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 LINT_IMPORTS = Path(sys.executable).with_name("lint-imports")
+RUFF = Path(sys.executable).with_name("ruff")
 MAX_LINES = 300
+LINTED = ["src", "tests", "bench"]
 REASON = "Long because"
 
 
@@ -26,6 +28,18 @@ def test_import_contracts_are_kept() -> None:
     )
     if result.returncode != 0:
         pytest.fail(result.stdout[result.stdout.find("Broken contracts") :] + result.stderr)
+
+
+@pytest.mark.parametrize("check", [["check"], ["format", "--check"]], ids=["lint", "format"])
+def test_ruff_is_clean(check: list[str]) -> None:
+    result = subprocess.run(
+        [str(RUFF), *check, "--no-cache", *LINTED],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr
 
 
 def _long_without_reason(path: Path) -> bool:
