@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 from conftest import missing_dependency, require
 from cpu_load import cpu_hogs
+from ros2_graph import private_graph, wait
 
 try:
     import rclpy  # noqa: F401
@@ -31,7 +32,7 @@ from uvs.robots import ActiveSubset, robot
 from uvs.ros2 import inputs
 from uvs.ros2.arm import Ros2Arm, StaleData
 from uvs.ros2.controllers import preset
-from uvs.ros2.env import Graph, loopback_environment, private_domain
+from uvs.ros2.env import Graph, loopback_environment
 from uvs.ros2.sim import SimControl
 from uvs.sim.geometric import SimArm
 
@@ -40,23 +41,8 @@ WAM = robot("wam7")
 
 @pytest.fixture(scope="module")
 def graph() -> Iterator[Graph]:
-    saved = dict(os.environ)
-    graph = Graph(private_domain())
-    try:
+    with private_graph() as graph:
         yield graph
-    finally:
-        graph.close()
-        os.environ.clear()
-        os.environ.update(saved)
-
-
-def _wait(condition, timeout: float, step: float = 0.01) -> bool:
-    deadline = time.monotonic() + timeout
-    while not condition():
-        if time.monotonic() > deadline:
-            return False
-        time.sleep(step)
-    return True
 
 
 def test_every_socket_is_on_loopback(graph: Graph) -> None:
@@ -140,7 +126,7 @@ def test_a_polled_subscription_takes_the_newest_message_with_its_arrival(graph: 
     sender = graph.node("polled_sender").create_publisher(JointState, "/polled", 10)
     polled = Polled(graph.node("polled_reader"), JointState, "/polled")
     try:
-        assert _wait(lambda: sender.get_subscription_count() == 1, 5.0)
+        assert wait(lambda: sender.get_subscription_count() == 1, 5.0)
         before = time.monotonic()
         for i in range(5):
             sender.publish(JointState(name=[str(i)]))
@@ -380,14 +366,14 @@ def test_uvs_log_records_go_through_the_node_logger(graph: Graph) -> None:
     logger = logging.getLogger("uvs.talk")
     try:
         assert not logging.getLogger("uvs").propagate
-        assert _wait(
+        assert wait(
             lambda: logger.warning("hello rosout") or any(m.name == "uvs_talker" for m in heard),
             10.0,
             0.1,
         )
         for level in (logging.ERROR, logging.CRITICAL):
             logger.log(level, "at %d", level)
-        assert _wait(lambda: any(m.msg == "uvs.talk: at 50" for m in heard), 10.0)
+        assert wait(lambda: any(m.msg == "uvs.talk: at 50" for m in heard), 10.0)
     finally:
         undo()
     talked = [(m.level, m.msg) for m in heard if m.name == "uvs_talker"]
@@ -451,7 +437,7 @@ def test_uvs_ros2_servo_records_its_run_folder_and_publishes_the_overlay(
     image = overlays[-1]
     assert (image.encoding, image.width, image.height) == ("rgb8", size.width, size.height)
     assert len(image.data) == size.width * size.height * 3
-    assert _wait(lambda: statuses and statuses[-1]["phase"] == "ended", 5.0), statuses
+    assert wait(lambda: statuses and statuses[-1]["phase"] == "ended", 5.0), statuses
     phases = [s["phase"] for s in statuses]
     assert phases[0] == "connecting" and "exploring" in phases, phases
     end = statuses[-1]
@@ -493,13 +479,13 @@ def test_sim_time_clock_stamps_and_a_client_on_ros_time(graph: Graph) -> None:
     try:
         arm = Ros2Arm(node, WAM, (0,), preset("wam7"), interface="velocity", connect_timeout=10.0)
         assert isinstance(arm.clock, FollowedClock)
-        assert _wait(lambda: arm.clock.now() > 0.1, 10.0)  # the node's clock follows /clock
+        assert wait(lambda: arm.clock.now() > 0.1, 10.0)  # the node's clock follows /clock
         start, t0 = arm.joint_positions()[0], arm.clock.now()
         arm.command_velocity(np.array([0.2]))
         arm.clock.sleep(2.0)
         moved, elapsed = arm.joint_positions()[0] - start, arm.clock.now() - t0
         arm.close()
-        assert _wait(lambda: factors, 5.0)
+        assert wait(lambda: factors, 5.0)
     finally:
         sim.close()
         clients.close()
@@ -568,7 +554,7 @@ def test_sim_time_frames_carry_their_simulated_instant(graph: Graph) -> None:
     )
     sim.start()
     try:
-        assert _wait(lambda: len(stamps) >= 10, 20.0)
+        assert wait(lambda: len(stamps) >= 10, 20.0)
     finally:
         sim.close()
     ticks = np.array(stamps) / sim.clock.period
@@ -639,7 +625,7 @@ def test_real_time_drops_the_frames_it_cannot_render_in_time(graph: Graph) -> No
     )
     sim.start()
     try:
-        assert _wait(lambda: sim.frames >= 3, 20.0)
+        assert wait(lambda: sim.frames >= 3, 20.0)
     finally:
         sim.close()
     due = int(sim.clock.now() * 30.0)

@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 from conftest import missing_dependency
 from cpu_load import cpu_hogs
+from ros2_graph import private_graph, wait
 
 try:
     import rclpy  # noqa: F401
@@ -32,7 +33,7 @@ from uvs.robots import ActiveSubset, robot
 from uvs.ros2 import segments
 from uvs.ros2.arm import SETTLED, DriverFault, Ros2Arm, StaleData, move_time
 from uvs.ros2.controllers import preset
-from uvs.ros2.env import Graph, loopback_environment, private_domain
+from uvs.ros2.env import Graph, loopback_environment
 from uvs.ros2.sim import SimControl
 from uvs.sim.geometric import SimArm
 
@@ -69,14 +70,8 @@ class Trace:
 
 @pytest.fixture(scope="module")
 def graph() -> Iterator[Graph]:
-    saved = dict(os.environ)
-    graph = Graph(private_domain())
-    try:
+    with private_graph() as graph:
         yield graph
-    finally:
-        graph.close()
-        os.environ.clear()
-        os.environ.update(saved)
 
 
 def _simulated(graph: Graph, active: str, name: str) -> tuple[SimControl, Trace]:
@@ -106,15 +101,6 @@ def lab(graph: Graph, active: str, interface: str, name: str) -> Iterator[tuple]
         sim.close()
 
 
-def _wait(condition, timeout: float, step: float = 0.01) -> bool:
-    deadline = time.monotonic() + timeout
-    while not condition():
-        if time.monotonic() > deadline:
-            return False
-        time.sleep(step)
-    return True
-
-
 def _publishers(graph: Graph, topic: str, node: str) -> int:
     probe = graph.node(f"probe_{node}")
     return sum(info.node_name == node for info in probe.get_publishers_info_by_topic(topic))
@@ -128,10 +114,10 @@ def test_segments_move_the_arm_by_qdot_t_and_it_rests_after_a_stop_under_load(gr
     with cpu_hogs(), lab(graph, "trajectory", "trajectory", "segments") as (sim, trace, arm):
         start = trace.now()
         arm.command_velocity(qdot)
-        assert _wait(lambda: trace.now() > start + 1.5, 20.0)
+        assert wait(lambda: trace.now() > start + 1.5, 20.0)
         arm.stop()
         stopped = trace.now()
-        assert _wait(lambda: trace.now() > stopped + 1.0, 20.0)
+        assert wait(lambda: trace.now() > stopped + 1.0, 20.0)
         full = np.zeros(WAM.dof)
         full[list(JOINTS)] = qdot
         begin, end = start + 0.5, stopped - 0.1  # past the start-up, before the stop's message
@@ -168,11 +154,11 @@ def test_a_killed_client_leaves_the_arm_at_rest_within_one_segment(graph: Graph)
     try:
         assert process.stdout.readline().strip() == "moving"
         moving_from = trace.now()
-        assert _wait(lambda: trace.now() > moving_from + 0.8, 20.0)
+        assert wait(lambda: trace.now() > moving_from + 0.8, 20.0)
         process.send_signal(signal.SIGKILL)
         process.wait(timeout=10.0)
         killed = trace.now()
-        assert _wait(lambda: trace.now() > killed + 1.5, 20.0)
+        assert wait(lambda: trace.now() > killed + 1.5, 20.0)
         before = trace.at(killed) - trace.at(killed - 0.3)
         assert before[0] == pytest.approx(0.3 * 0.3, rel=0.1)  # it moved at the command
         assert trace.at_rest_since() <= killed + ONE_SEGMENT + LATE
@@ -195,7 +181,7 @@ def test_the_velocity_interface_moves_and_settles_through_the_velocity_controlle
             assert "keeps its last command" in caplog.text and "dies" in caplog.text
             start = trace.now()
             arm.command_velocity(qdot)
-            assert _wait(lambda: trace.now() > start + 1.0, 20.0)
+            assert wait(lambda: trace.now() > start + 1.0, 20.0)
             begin, end = start + 0.3, trace.now()
             slope = (trace.at(end) - trace.at(begin)) / (end - begin)
             np.testing.assert_allclose(slope[list(JOINTS)], qdot, atol=1e-3)
@@ -205,7 +191,7 @@ def test_the_velocity_interface_moves_and_settles_through_the_velocity_controlle
             arm.move_to(target)
             reached = trace.now()
             np.testing.assert_allclose(trace.at(reached)[list(JOINTS)], target, atol=SETTLED)
-            assert _wait(lambda: trace.now() > reached + 0.5, 10.0)
+            assert wait(lambda: trace.now() > reached + 0.5, 10.0)
             assert trace.at_rest_since() <= reached + 0.1
             np.testing.assert_allclose(trace.at(trace.now())[list(JOINTS)], target, atol=SETTLED)
             assert sim.ignored == 0 and sim.refused.count == 0
@@ -228,7 +214,7 @@ def test_a_trajectory_move_takes_the_time_the_speed_sets(graph: Graph) -> None:
         full_delta = np.zeros(WAM.dof)
         full_delta[list(JOINTS)] = target - start_q
         planned = move_time(full_delta, np.asarray(WAM.velocity_limits), 0.25)
-        assert _wait(lambda: trace.now() > start + planned + LATE, 10.0)
+        assert wait(lambda: trace.now() > start + planned + LATE, 10.0)
         idx = list(JOINTS)
         errors = [(t, np.max(abs(q[idx] - target))) for t, q in trace.samples if t > start]
         arrived = next(t for t, e in errors if e < 1e-6)
@@ -259,7 +245,7 @@ def test_a_watch_that_fails_mid_move_brings_the_arm_to_rest_at_once(
         with pytest.raises(StaleFrames):
             arm.move_to(target)
         failed = trace.now()
-        assert _wait(lambda: trace.now() > failed + 1.0, 20.0)
+        assert wait(lambda: trace.now() > failed + 1.0, 20.0)
         assert trace.at_rest_since() <= failed + segments.RAMP + LATE
         assert abs(trace.at(failed + 1.0)[JOINTS[0]] - target[0]) > 0.1  # stopped on the way
 
@@ -301,10 +287,10 @@ def test_stale_joint_states_stop_the_arm(graph: Graph, interface: str) -> None:
     with lab(graph, interface, interface, f"stale_{interface}") as (sim, trace, arm):
         arm.command_velocity(np.array([0.1, 0.0, 0.0]))
         start = trace.now()
-        assert _wait(lambda: trace.now() > start + 0.5, 10.0)
+        assert wait(lambda: trace.now() > start + 0.5, 10.0)
         sim.publishing.clear()  # the driver stalls
         stalled = trace.now()
-        assert _wait(lambda: trace.now() > stalled + arm.stale_after + 1.5, 20.0)
+        assert wait(lambda: trace.now() > stalled + arm.stale_after + 1.5, 20.0)
         limit = 1.0 / arm.rate if interface == "velocity" else ONE_SEGMENT
         assert trace.at_rest_since() <= stalled + arm.stale_after + limit + LATE
         with pytest.raises(StaleData, match="joint_states are"):
@@ -396,8 +382,8 @@ def test_unknown_joint_names_are_refused(graph: Graph) -> None:
         )
         time.sleep(0.3)
         trajectories.publish(JointTrajectory(joint_names=["wam_j1", "elbow_joint"]))
-        assert _wait(lambda: "unknown joints elbow_joint" in sim.refused.last, 5.0)
+        assert wait(lambda: "unknown joints elbow_joint" in sim.refused.last, 5.0)
         velocities.publish(Float64MultiArray(data=[0.1, float("nan"), 0, 0, 0, 0, 0]))
-        assert _wait(lambda: sim.ignored == 1, 5.0)  # the inactive controller takes nothing
+        assert wait(lambda: sim.ignored == 1, 5.0)  # the inactive controller takes nothing
     finally:
         sim.close()

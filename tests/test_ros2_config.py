@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 import yaml
 from conftest import missing_dependency
+from ros2_graph import private_graph, wait
 
 try:
     import rclpy  # noqa: F401
@@ -51,23 +52,8 @@ def environment() -> Iterator[None]:
 
 @pytest.fixture(scope="module")
 def graph() -> Iterator[Graph]:
-    saved = dict(os.environ)
-    graph = Graph(private_domain())
-    try:
+    with private_graph() as graph:
         yield graph
-    finally:
-        graph.close()
-        os.environ.clear()
-        os.environ.update(saved)
-
-
-def _wait(condition, timeout: float, step: float = 0.01) -> bool:
-    deadline = time.monotonic() + timeout
-    while not condition():
-        if time.monotonic() > deadline:
-            return False
-        time.sleep(step)
-    return True
 
 
 def _call(node, kind, name: str, request, timeout: float = 10.0):
@@ -76,7 +62,7 @@ def _call(node, kind, name: str, request, timeout: float = 10.0):
     try:
         assert client.wait_for_service(timeout_sec=timeout), f"no service {name}"
         future = client.call_async(request)
-        assert _wait(future.done, timeout), f"no answer from {name}"
+        assert wait(future.done, timeout), f"no answer from {name}"
         return future.result()
     finally:
         node.destroy_client(client)
@@ -294,10 +280,10 @@ def test_status_topic_and_the_stop_and_pause_services(graph: Graph) -> None:
         String, "/uvs_servo_status/status", lambda m: heard.append(json.loads(m.data)), latched()
     )
     try:
-        assert _wait(lambda: heard and heard[-1]["phase"] == "connecting", 10.0)
+        assert wait(lambda: heard and heard[-1]["phase"] == "connecting", 10.0)
         status.on_explore(_Record(motion=1, motions=6))
         status.on_step(_Record(phase="waypoint", step=1, image_error=12.345678))
-        assert _wait(lambda: heard[-1]["phase"] == "waypoint", 5.0)
+        assert wait(lambda: heard[-1]["phase"] == "waypoint", 5.0)
         assert (heard[-1]["step"], heard[-1]["error"]) == (1, 12.346)
         assert not stop.requested
 
@@ -306,20 +292,20 @@ def test_status_topic_and_the_stop_and_pause_services(graph: Graph) -> None:
         checked = []
         loop = threading.Thread(target=lambda: checked.append(stop.requested), name="loop")
         loop.start()
-        assert _wait(lambda: halts == ["loop"], 5.0)  # the arm halted, in the loop's thread
-        assert _wait(lambda: heard[-1]["held"] and heard[-1]["paused"], 5.0)
+        assert wait(lambda: halts == ["loop"], 5.0)  # the arm halted, in the loop's thread
+        assert wait(lambda: heard[-1]["held"] and heard[-1]["paused"], 5.0)
         time.sleep(0.2)
         assert loop.is_alive() and not checked  # it waits while paused
         assert not stop.nonblocking().requested  # the window's view never waits
         _call(probe, SetBool, "/uvs_servo_status/pause", SetBool.Request(data=False))
         loop.join(5.0)
         assert checked == [False]
-        assert _wait(lambda: not heard[-1]["held"], 5.0)
+        assert wait(lambda: not heard[-1]["held"], 5.0)
 
         _call(probe, SetBool, "/uvs_servo_status/pause", SetBool.Request(data=True))
         loop = threading.Thread(target=lambda: checked.append(stop.requested))
         loop.start()
-        assert _wait(lambda: len(halts) == 2, 5.0)
+        assert wait(lambda: len(halts) == 2, 5.0)
         answer = _call(probe, Trigger, "/uvs_servo_status/stop", Trigger.Request())
         loop.join(5.0)
         assert answer.success and checked == [False, True]
@@ -330,7 +316,7 @@ def test_status_topic_and_the_stop_and_pause_services(graph: Graph) -> None:
         status.on_end(
             _Record(steps=7, final_image_error=0.5, outcome=Outcome.STOPPED, reason="stopped")
         )
-        assert _wait(lambda: heard[-1]["phase"] == "ended", 5.0)
+        assert wait(lambda: heard[-1]["phase"] == "ended", 5.0)
         assert (heard[-1]["outcome"], heard[-1]["step"]) == ("stopped", 7)
     finally:
         status.close()

@@ -6,7 +6,6 @@ controller never times out, images may go out best-effort, and a camera can be u
 from __future__ import annotations
 
 import logging
-import os
 import time
 from collections.abc import Iterator
 
@@ -14,6 +13,7 @@ import numpy as np
 import pytest
 from conftest import missing_dependency, require
 from cpu_load import cpu_hogs
+from ros2_graph import private_graph, wait
 
 try:
     from builtin_interfaces.msg import Duration
@@ -23,12 +23,12 @@ try:
 except ImportError as exc:  # pragma: no cover - depends on the machine
     missing_dependency(f"ROS 2 wheels ({exc}); pip install 'uvs-servo[ros2]'")
 
-from test_ros2 import WAM, _wait
+from test_ros2 import WAM
 
 from uvs.clock import SimClock
 from uvs.robots import ActiveSubset, robot
 from uvs.ros2.controllers import preset
-from uvs.ros2.env import Graph, private_domain
+from uvs.ros2.env import Graph
 from uvs.ros2.sim import SimControl
 from uvs.sim.geometric import SimArm
 
@@ -64,7 +64,7 @@ class Traced:
         return self.trace[i][1]
 
     def until(self, t: float, timeout: float = 60.0) -> None:
-        assert _wait(lambda: self.arm.clock.now() > t, timeout), "the simulation stalled"
+        assert wait(lambda: self.arm.clock.now() > t, timeout), "the simulation stalled"
 
 
 def home() -> np.ndarray:
@@ -77,14 +77,8 @@ def home() -> np.ndarray:
 def graph() -> Iterator[Graph]:
     """A graph of its own for each test (a closed simulation's node would still hear the
     commands of the next test)."""
-    saved = dict(os.environ)
-    graph = Graph(private_domain())
-    try:
+    with private_graph() as graph:
         yield graph
-    finally:
-        graph.close()
-        os.environ.clear()
-        os.environ.update(saved)
 
 
 @pytest.fixture
@@ -102,7 +96,7 @@ def lab(graph: Graph, request: pytest.FixtureRequest) -> Iterator[tuple[Traced, 
 
 def publisher(graph: Graph, kind, topic: str):
     pub = graph.node("lab_commands").create_publisher(kind, topic, 10)
-    assert _wait(lambda: pub.get_subscription_count() > 0, 10.0)
+    assert wait(lambda: pub.get_subscription_count() > 0, 10.0)
     return pub
 
 
@@ -152,7 +146,7 @@ def test_a_trajectory_is_followed_in_its_time_under_load(lab, graph: Graph) -> N
     with cpu_hogs():
         pub = publisher(graph, JointTrajectory, TRAJECTORY)
         pub.publish(trajectory(point(1.0, q1, v1), point(2.0, q2)))
-        assert _wait(lambda: arm.follows, 10.0)
+        assert wait(lambda: arm.follows, 10.0)
         (t0,) = arm.follows
         arm.until(t0 + 2.5)
     np.testing.assert_allclose(arm.at(t0 + 0.5), hermite(0.5, 1.0, q0, 0 * q0, q1, v1), atol=1e-6)
@@ -174,10 +168,10 @@ def test_a_new_trajectory_replaces_the_running_one_from_where_the_arm_is(
     far, other = q0 + np.array([0.6, 0, 0, 0, 0, 0, 0]), q0 + np.array([0, 0.2, 0, 0, 0, 0, 0])
     pub = publisher(graph, JointTrajectory, TRAJECTORY)
     pub.publish(trajectory(point(3.0, far, 0 * far)))
-    assert _wait(lambda: arm.follows, 10.0)
+    assert wait(lambda: arm.follows, 10.0)
     arm.until(arm.follows[0] + 1.0)
     pub.publish(trajectory(point(1.0, other, 0 * other)))
-    assert _wait(lambda: len(arm.follows) == 2, 10.0)
+    assert wait(lambda: len(arm.follows) == 2, 10.0)
     t1 = arm.follows[1]
     arm.until(t1 + 1.5)
     qa, dt = arm.at(t1), arm.clock.period
@@ -196,10 +190,10 @@ def test_an_empty_trajectory_is_refused_and_the_running_one_goes_on(lab, graph: 
     goal = q0 + np.array([0.3, 0, 0, 0, 0, 0, 0])
     pub = publisher(graph, JointTrajectory, TRAJECTORY)
     pub.publish(trajectory(point(1.0, goal, 0 * goal)))
-    assert _wait(lambda: arm.follows, 10.0)
+    assert wait(lambda: arm.follows, 10.0)
     arm.until(arm.follows[0] + 0.3)
     pub.publish(trajectory())
-    assert _wait(lambda: sim.refused.count == 1, 10.0)
+    assert wait(lambda: sim.refused.count == 1, 10.0)
     assert "empty trajectory" in sim.refused.last
     arm.until(arm.follows[0] + 1.2)
     np.testing.assert_allclose(arm.joint_positions(), goal, atol=1e-9)
@@ -224,7 +218,7 @@ def test_commands_to_the_inactive_controller_do_not_move_the_arm(
     with caplog.at_level(logging.WARNING, logger="uvs.ros2.sim"):
         for _ in range(3):
             pub.publish(msg)
-        assert _wait(lambda: sim.ignored == 3, 10.0)
+        assert wait(lambda: sim.ignored == 3, 10.0)
         arm.until(arm.clock.now() + 1.0)
     np.testing.assert_array_equal(arm.joint_positions(), q0)
     assert sim.commands == 0 and sim.refused.count == 0
@@ -242,7 +236,7 @@ def test_the_forward_velocity_controller_keeps_the_last_command_forever(
     q0 = arm.joint_positions()
     pub = publisher(graph, Float64MultiArray, VELOCITY)
     pub.publish(Float64MultiArray(data=[0.1, 0, 0, -0.05, 0, 0, 0]))
-    assert _wait(lambda: sim.commands == 1, 10.0)
+    assert wait(lambda: sim.commands == 1, 10.0)
     start = arm.clock.now()
     arm.until(start + 3.0)
     moved = arm.at(start + 3.0) - arm.at(start + 1.0)  # past any start-up ramp
@@ -264,7 +258,7 @@ def test_refused_trajectories_do_not_move_the_arm(lab, graph: Graph) -> None:
     ]
     for n, (msg, reason) in enumerate(bad, 1):
         pub.publish(msg)
-        assert _wait(lambda n=n: sim.refused.count == n, 10.0), sim.refused.last
+        assert wait(lambda n=n: sim.refused.count == n, 10.0), sim.refused.last
         assert reason in sim.refused.last
     np.testing.assert_array_equal(arm.joint_positions(), q0)
     assert not arm.follows and sim.commands == 0
@@ -280,13 +274,13 @@ def test_joint_states_carry_the_tf_prefix_in_sorted_order(graph: Graph) -> None:
     sim = SimControl(graph.node("lab_prefix"), arm, controllers)
     sim.start()
     try:
-        assert _wait(lambda: states, 10.0)
+        assert wait(lambda: states, 10.0)
         pub = publisher(
             graph, JointTrajectory, "/scaled_joint_trajectory_controller/joint_trajectory"
         )
         names = [f"left_{n}" for n in controllers.joints]
         pub.publish(trajectory(point(0.2, q + 0.05), names=names))
-        assert _wait(lambda: arm.follows, 10.0)
+        assert wait(lambda: arm.follows, 10.0)
     finally:
         sim.close()
     assert list(states[-1].name) == sorted(names)
@@ -316,7 +310,7 @@ def mujoco_lab(graph: Graph, request: pytest.FixtureRequest):
     )
     system.start()
     try:
-        assert _wait(lambda: len(images) >= 3, 60.0), "no best-effort images"
+        assert wait(lambda: len(images) >= 3, 60.0), "no best-effort images"
         yield system, follows, images
     finally:
         system.close()
@@ -338,14 +332,14 @@ def test_the_mujoco_lab_tracks_a_trajectory_in_its_time_and_its_camera_unplugs(
     q0 = arm.joint_positions()
     goal = q0 + np.array([0.2, 0.1, 0, -0.1, 0, 0, 0])
     publisher(graph, JointTrajectory, TRAJECTORY).publish(trajectory(point(1.0, goal, 0 * goal)))
-    assert _wait(lambda: follows, 10.0)
+    assert wait(lambda: follows, 10.0)
     (t0,) = follows
-    assert _wait(lambda: clock.now() > t0 + 1.5, 30.0)
+    assert wait(lambda: clock.now() > t0 + 1.5, 30.0)
     mid = system.world.arm.configuration_at(t0 + 0.5)  # the stepping view keeps the history
     np.testing.assert_allclose(mid, (q0 + goal) / 2, atol=3e-3)  # 0.3 mrad seen
     np.testing.assert_allclose(arm.joint_positions(), goal, atol=3e-3)
     publisher(graph, Bool, CAMERA_SWITCH_TOPIC).publish(Bool(data=False))
-    assert _wait(lambda: not system.control.camera_on.is_set(), 10.0)
+    assert wait(lambda: not system.control.camera_on.is_set(), 10.0)
     time.sleep(0.5)
     seen = len(images)
     time.sleep(1.0)
@@ -365,8 +359,8 @@ def test_the_mujoco_forward_velocity_controller_never_times_out(
     q0 = arm.joint_positions()
     pub = publisher(graph, Float64MultiArray, VELOCITY)
     pub.publish(Float64MultiArray(data=[0.1, 0, 0, 0, 0, 0, 0]))
-    assert _wait(lambda: system.control.commands == 1, 10.0)
+    assert wait(lambda: system.control.commands == 1, 10.0)
     t0 = clock.now()
-    assert _wait(lambda: clock.now() > t0 + 2.0, 30.0)
+    assert wait(lambda: clock.now() > t0 + 2.0, 30.0)
     assert arm.joint_velocities()[0] == pytest.approx(0.1, abs=0.01)
     assert arm.joint_positions()[0] - q0[0] > 0.15
