@@ -214,3 +214,16 @@ def joints_flag(parser: argparse._ActionsContainer) -> None:
         default_text="the scene's",
         help="active joints, numbered from 1 as on the WAM",
     )
+
+
+def gui_flag(parser: argparse._ActionsContainer) -> None:
+    """``--gui`` of a ROS UVS node: the pick in a window, then the run shown there."""
+    add_field(
+        parser,
+        "--gui",
+        "gui",
+        action="store_const",
+        const=True,
+        help="pick the region (p: a point, c: 4 corners) and the target in a window, then watch "
+        "the run there (space pause, s stop, q quit)",
+    )

@@ -145,7 +145,7 @@ def _ros_args(parser: argparse.ArgumentParser) -> None:
 def _servo_flags(parser: argparse.ArgumentParser) -> None:
     """The run's fields (bound to ``RunConfig``, as ``uvs ros servo``'s: set only when given, so
     a params file's values hold otherwise), and ``--ros-args``."""
-    from uvs.cli.options import add_field, add_servo_fields, add_set, joints_flag
+    from uvs.cli.options import add_field, add_servo_fields, add_set, gui_flag, joints_flag
 
     add_field(parser, "--robot", "arm.robot", choices=sorted(ROBOTS))
     add_field(parser, "--seed", "seed", type=SEED)
@@ -154,15 +154,7 @@ def _servo_flags(parser: argparse.ArgumentParser) -> None:
     add_field(parser, "--controller", "ros2.controller", choices=CONTROLLERS)
     add_field(parser, "--camera-namespace", "ros2.camera_namespace")
     add_field(parser, "--domain", "ros2.domain", type=DOMAIN)
-    add_field(
-        parser,
-        "--gui",
-        "gui",
-        action="store_const",
-        const=True,
-        help="pick the region (p: a point, c: 4 corners) and the target in a window, then watch "
-        "the run there (space pause, s stop, q quit)",
-    )
+    gui_flag(parser)
     add_field(parser, "--region", "ros2.region", type=float, nargs="+", metavar="PX")
     add_field(parser, "--target", "target", type=float, nargs="+", metavar="Y")
     add_field(parser, "--tracker", "tracker.name")

@@ -14,7 +14,7 @@ log = logging.getLogger(__name__)
 
 
 def register_servo(nodes: argparse._SubParsersAction) -> None:
-    from uvs.cli.options import add_field, add_servo_fields, add_set, joints_flag
+    from uvs.cli.options import add_field, add_servo_fields, add_set, gui_flag, joints_flag
 
     servo = nodes.add_parser(
         "servo",
@@ -29,15 +29,7 @@ def register_servo(nodes: argparse._SubParsersAction) -> None:
         formatter_class=HelpFormatter,
     )
     add_field(servo, "--real", "ros.real", action="store_const", const=True)
-    add_field(
-        servo,
-        "--gui",
-        "gui",
-        action="store_const",
-        const=True,
-        help="pick the region (p: a point, c: 4 corners) and the target in a window, then watch "
-        "the run there (space pause, s stop, q quit)",
-    )
+    gui_flag(servo)
     add_field(servo, "--robot", "arm.robot")
     joints_flag(servo)
     add_field(servo, "--namespace", "ros.wam_namespace")
