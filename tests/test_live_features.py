@@ -315,7 +315,7 @@ def test_a_paced_arm_times_each_motion_by_what_the_tracker_saw_of_the_last() -> 
         def command_velocity(self, qdot: np.ndarray) -> None:
             self.velocities.append(qdot)
 
-    peaks = iter([0.0, 16.0, 0.0, 0.0])  # before each motion: what the tracker saw since
+    peaks = iter([0.0, 16.0, 0.0, 0.0, 0.0])  # before each motion: what the tracker saw since
     driver = Driver()
     arm = PacedArm(driver, Governor(reach=8.0, first=0.1), lambda: next(peaks))
     arm.move_to(np.array([0.1, 0.0]))  # joint 1's first motion
@@ -323,10 +323,14 @@ def test_a_paced_arm_times_each_motion_by_what_the_tracker_saw_of_the_last() -> 
     arm.move_to(np.array([0.0, 0.2]))  # joint 2's first motion
     assert driver.moves == pytest.approx([0.1, 0.025, 0.1])
     assert arm.limits is driver.limits  # the driver's, through the wrapper
-    # joint 1's second motion showed no motion (0.05 next), joint 2's neither (0.2): both
-    # together at 0.05 of their limits (0.1, 0.05 rad/s), the command scaled down to fit
+    # a velocity command passes as it is (the supervisor's record is what the driver gets)
     arm.command_velocity(np.array([1.0, 0.05]))
-    np.testing.assert_allclose(driver.velocities[-1], [0.1, 0.005])
+    np.testing.assert_allclose(driver.velocities[-1], [1.0, 0.05])
+    # joint 2's first motion showed no motion: twice as fast next (0.2); joint 1's second
+    # neither (0.05); both together go as the slower
+    arm.move_to(np.array([0.0, 0.0]))
+    arm.move_to(np.array([0.1, 0.1]))
+    assert driver.moves[3:] == pytest.approx([0.2, 0.05])
 
 
 def test_colour_and_depth_images_pair_into_frames_in_order() -> None:

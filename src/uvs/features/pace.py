@@ -6,9 +6,10 @@ reach (pixels per frame: a registration tracker's search converges from a few pi
 motion at a given speed makes and gives the speed (a fraction of the joint speed limits) at
 which the next one makes half the reach; a set's first motion goes at ``first``, slowly.
 :class:`PacedArm` puts it between an arm driver with a settable ``speed`` (``Ros2Arm``) and the
-servo: each motion is timed at the governed speed, velocity commands are clipped to it, and
-what the tracker saw of the motion (:meth:`uvs.features.live.LiveFeatures.peak_motion`) teaches
-the governor.
+servo: each move (the exploration's, position mode's) is timed at the governed speed, and what
+the tracker saw of it (:meth:`uvs.features.live.LiveFeatures.peak_motion`) teaches the governor.
+Velocity commands pass unchanged: the servo's own clip (``servo.max_joint_speed``) bounds them,
+and what the supervisor records as sent is what the driver gets.
 """
 
 from __future__ import annotations
@@ -99,6 +100,4 @@ class PacedArm:
         self.arm.move_to(q, blocking)
 
     def command_velocity(self, qdot: np.ndarray) -> None:
-        qdot = np.asarray(qdot, float)
-        top = self._start(np.abs(qdot) > 0) * self.arm.limits.velocity
-        self.arm.command_velocity(qdot / max(1.0, float(np.max(np.abs(qdot) / top))))
+        self.arm.command_velocity(qdot)  # the servo's speed (the next move learns from more)

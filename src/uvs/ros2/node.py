@@ -27,6 +27,7 @@ import numpy as np
 from uvs.errors import Fault
 from uvs.features.layout import FeatureLayout
 from uvs.features.live import LiveFeatures
+from uvs.features.pace import REACH, Governor, PacedArm
 from uvs.features.task import Task
 from uvs.interface.gui_run import GuiRun, pick_task
 from uvs.interface.overlay_frames import FRAME_ID, OVERLAY_TOPIC, OverlayFrames
@@ -160,6 +161,7 @@ class Ros2Settings:
     preset: str | None = None  # None: the robot's (ROBOT_PRESETS)
     overrides: dict = field(default_factory=dict)  # Controllers fields replacing the preset's
     interface: str = "trajectory"  # the one controller driven: "trajectory" or "velocity"
+    reach: float = REACH  # px per frame the tracker follows: the moves' pace (uvs.features.pace)
     camera_namespace: str = NAMESPACE
     tracker: str = "esm"
     redetect: bool | None = None  # None: the tracker's default
@@ -191,7 +193,7 @@ class Ros2Session:
     target region); ``unlog`` stops routing uvs's logs to the node."""
 
     graph: Graph
-    arm: Ros2Arm
+    arm: PacedArm  # the Ros2Arm, its moves paced by what the tracker follows
     camera: Ros2Camera
     features: LiveFeatures
     goal: np.ndarray
@@ -277,7 +279,8 @@ def connect(
         raise
     log.info("tracking %s with %s; goal %s", task.regions[0].tolist(), s.tracker, goal.tolist())
     status.publish(phase="ready")
-    session = Ros2Session(graph, arm, camera, features, goal, status, unlog, target=target)
+    paced = PacedArm(arm, Governor(reach=s.reach), features.peak_motion)
+    session = Ros2Session(graph, paced, camera, features, goal, status, unlog, target=target)
     if gui is not None:
         session.view = arm.clock = GuiRun(gui, features, goal, arm.clock)
         gui.arm = arm  # stopped on pause

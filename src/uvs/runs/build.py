@@ -280,6 +280,7 @@ def ros2_settings(  # noqa: ANN201 (Ros2Settings)
         preset=ros2.preset,
         overrides=names,
         interface=ros2.controller,
+        reach=ros2.reach,
         camera_namespace=ros2.camera_namespace,
         connect_timeout=ros2.connect_timeout,
         ros_args=tuple(ros_args),

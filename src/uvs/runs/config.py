@@ -176,6 +176,13 @@ class Ros2Config(_Strict):
         "/camera/camera", pattern=NAMESPACE, description="realsense2_camera's topics"
     )
     region: list[float] | None = Field(None, description=REGION_HELP)
+    reach: float = Field(
+        8.0,
+        gt=0,
+        le=1000,
+        description="px per frame the tracker follows: each move is timed so that the target "
+        "moves about half of it per tracked frame (a set of joints' first move slowly)",
+    )
     domain: int | None = Field(None, ge=0, le=101, description="ROS_DOMAIN_ID (none: the env's)")
     connect_timeout: float = Field(30.0, gt=0, le=600, description="s")
     use_sim_time: bool = Field(
