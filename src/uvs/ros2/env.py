@@ -81,6 +81,8 @@ GRAPH_VARIABLES = (
     "CYCLONEDDS_URI",
 )
 MAX_DOMAIN = 101  # ROS 2 domain ids 0..101 keep clear of the ephemeral ports on Linux
+SPIN_POLL = 0.1  # s: how often a node's spinning thread looks whether the graph closes
+CLOSE_TIMEOUT = 5.0  # s for the spinning threads to leave their executors
 
 
 class Ros2Unavailable(RuntimeError):
@@ -174,6 +176,7 @@ class Graph:
         # never sys.argv: the command line is uvs's (its --ros-args come here as ``args``)
         rclpy.init(args=["uvs", "--ros-args", *args] if args else ["uvs"], context=self.context)
         self._spinning: list[tuple[object, object, threading.Thread]] = []
+        self._closing = threading.Event()
 
     def node(self, name: str):  # noqa: ANN201 (rclpy Node)
         """A new node ``name``, spinning."""
@@ -191,18 +194,24 @@ class Graph:
         return node
 
     def _spin(self, executor) -> None:  # noqa: ANN001
+        """Spin until :meth:`close` (checked every :data:`SPIN_POLL` s): the executor is shut
+        down only once its thread has left it (rclpy's ``shutdown`` destroys the wait set's
+        guard condition under a thread still spinning, which then dies with a traceback)."""
         from rclpy.executors import ExternalShutdownException
 
         try:
-            executor.spin()
+            while not self._closing.is_set() and self.context.ok():
+                executor.spin_once(timeout_sec=SPIN_POLL)
         except ExternalShutdownException:
             pass
 
     def close(self) -> None:
         """Stop spinning, destroy the nodes, shut the context down."""
-        for node, executor, thread in reversed(self._spinning):
+        self._closing.set()
+        for _node, _executor, thread in self._spinning:
+            thread.join(timeout=CLOSE_TIMEOUT)
+        for node, executor, _thread in reversed(self._spinning):
             executor.shutdown(timeout_sec=1.0)
-            thread.join(timeout=2.0)
             node.destroy_node()
         self._spinning.clear()
         if self.context.ok():
