@@ -236,7 +236,12 @@ def test_servo_gui_follows_a_tracked_target_region(xvfb_display: str, ros_home: 
         system.start_master()
         system.start_uvs("sim-wam", ["sim-wam"])
         servo = system.start_uvs(
-            "servo", ["servo", "--gui", "--no-depth", "--out", str(ros_home / "runs"), *LOADED], out
+            "servo",
+            # the face hides the patch as it arrives: the patch's re-detection on a look-alike
+            # elsewhere on the floor is a jump, and its last position holds
+            ["servo", "--gui", "--no-depth", "--out", str(ros_home / "runs"), *LOADED]
+            + ["--set", "servo.target_jump=40"],
+            out,
         )
         x = Xdo(xvfb_display, WINDOW)
         x.id  # noqa: B018 (waits until the window is mapped)

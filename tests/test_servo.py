@@ -392,6 +392,33 @@ def test_a_target_source_lost_near_the_end_keeps_its_last_position():
     np.testing.assert_allclose(result.goal, last_seen, atol=1e-9)
 
 
+@pytest.mark.parametrize("jump_limit", [40.0, None])
+def test_a_target_that_jumps_further_than_target_jump_keeps_its_last_position(
+    jump_limit: float | None,
+) -> None:
+    """A tracked target re-detected on a look-alike 150 px away at step 5 (then there for good):
+    with ``target_jump`` the servo finishes on the target's last position; without, on the
+    look-alike."""
+    world, holder = _world(noise=0.0, seed=50), _world(noise=0.0, seed=51)
+    holder.arm.move_to(holder.sample_target(np.random.default_rng(52))[0])
+    where = holder.sensor.measure()
+    elsewhere = where + np.tile([150.0, 0.0], len(where) // 2)
+
+    class Steps:
+        step = 0
+
+        def on_step(self, record) -> None:
+            self.step = record.step
+
+    steps = Steps()
+    holder.sensor.measure = lambda: where if steps.step < 5 else elsewhere
+    J = explore_jacobian(world.arm, world.sensor, JacobianConfig(delta=DELTA))
+    config = ServoConfig(target_jump=jump_limit, max_steps=200)
+    result = Servo(world.arm, world.sensor, world.layout, config, [steps]).run(holder.sensor, J)
+    assert result.steps > 5, result
+    np.testing.assert_allclose(result.goal, where if jump_limit else elsewhere, atol=1e-9)
+
+
 def test_model_based_servo_reaches():
     world = _world(cameras=2, noise=0.5, seed=42)
     config = ServoConfig()

@@ -80,6 +80,14 @@ class ServoConfig(BaseModel):
     lost_wait: float = Field(
         2.0, ge=0, le=60, description="lost features: the arm holds this long for them (s)"
     )
+    target_jump: float | None = Field(
+        None,
+        gt=0,
+        le=10000,
+        description="a tracked target that moves more image px than this between two steps was "
+        "found somewhere else (re-detected on a look-alike as the tool hides it): its last "
+        "position is the goal (none: it may move any amount)",
+    )
 
 
 JacobianModel = Callable[[np.ndarray], np.ndarray]
@@ -218,10 +226,22 @@ class Servo:
             while True:
                 if target_source is not None and not target_hidden:
                     try:
-                        goal = self._goal(target_source.measure())
+                        seen = self._goal(target_source.measure())
                     except FeatureLost as exc:  # e.g. the tool now hides it
                         log.warning("target lost (%s): servoing to its last position", exc)
                         target_hidden = True
+                    else:
+                        jump = layout.image_error(seen - goal)
+                        if cfg.target_jump is not None and jump > cfg.target_jump:
+                            log.warning(
+                                "the target jumped %.0f px (over servo.target_jump = %g): "
+                                "servoing to its last position",
+                                jump,
+                                cfg.target_jump,
+                            )
+                            target_hidden = True
+                        else:
+                            goal = seen
                     path = planned + ramp * (goal - planned_goal)
                 if shown_goal is None or layout.image_error(goal - shown_goal) > 1.0:
                     self._plan(path, goal)
