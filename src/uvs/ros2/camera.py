@@ -146,7 +146,7 @@ class Ros2Camera:
     :meth:`read`) and handed to each of ``listeners`` in the subscription's thread, in order.
     Images are taken from the first camera_info on; one whose encoding, bytes or size are wrong
     is refused, as is a camera_info that differs from the first (the newest camera_info is taken
-    with each image, not handed to a callback: :class:`~uvs.ros2.polled.Polled`). Frames are
+    with each image, kept by :class:`~uvs.ros2.polled.Polled`, not decoded per message). Frames are
     stamped with their header's time (s); a frame's age is the node clock's now minus its stamp
     (ROS time on ``use_sim_time``, else the system clock realsense2_camera stamps with), so every
     delay after the exposure, uvs's own included, counts against ``stale_after``.
