@@ -940,7 +940,7 @@ class _Stale(Exception):
 def test_a_followed_clock_that_stands_still_is_a_hang_with_its_instant() -> None:
     """A clock that never advances raises once it stood still ``stalled`` s (wall), in
     ``check`` as in ``sleep``, naming the instant it stopped at."""
-    from uvs.sim.pacing import FollowedClock
+    from uvs.clock import FollowedClock
 
     for wait in ("check", "sleep"):
         clock = FollowedClock(lambda: 1.5, 0.05, _Stale)
@@ -953,7 +953,7 @@ def test_a_followed_clock_that_stands_still_is_a_hang_with_its_instant() -> None
 def test_a_followed_clock_that_pauses_briefly_is_no_fault() -> None:
     """A simulation waiting for a frame to render stops its clock for a while: far within the
     bound, ``sleep`` waits it out and returns once the clock passed the seconds asked."""
-    from uvs.sim.pacing import FollowedClock
+    from uvs.clock import FollowedClock
 
     resume = time.monotonic() + 0.3
 
@@ -968,7 +968,7 @@ def test_a_followed_clock_that_pauses_briefly_is_no_fault() -> None:
 def test_a_dead_source_ends_a_followed_wait_at_once() -> None:
     """``alive`` (e.g. the joint states' staleness) is checked all along: a dead simulation is
     reported with its own reason, not after the clock's long stand-still bound."""
-    from uvs.sim.pacing import FollowedClock
+    from uvs.clock import FollowedClock
 
     def dead() -> None:
         raise _Stale("joint_states are 0.60 s old")

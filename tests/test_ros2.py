@@ -459,8 +459,8 @@ def test_sim_time_clock_stamps_and_a_client_on_ros_time(graph: Graph) -> None:
     from rosgraph_msgs.msg import Clock
     from std_msgs.msg import Float64
 
+    from uvs.clock import FollowedClock
     from uvs.ros2.sim import FACTOR_TOPIC, latched
-    from uvs.sim.pacing import FollowedClock
 
     home = np.clip(WAM.home, WAM.lower, WAM.upper)
     sim_arm = SimArm(ActiveSubset(WAM, range(WAM.dof), locked=home), home, SimClock())
@@ -566,10 +566,10 @@ def test_a_uvs_session_on_sim_time_measures_on_the_simulations_clock(graph: Grap
     """``connect(..., use_sim_time=True)`` on the simulated system with /clock: the arm's clock
     follows it and the tracked features are measured between waits of simulated time."""
     require("mujoco")
+    from uvs.clock import FollowedClock
     from uvs.ros2.node import Ros2Settings, connect
     from uvs.ros2.sim_mujoco import MujocoSystem
     from uvs.runs.build import demo_world
-    from uvs.sim.pacing import FollowedClock
 
     world, task = demo_world(0)
     system = MujocoSystem(

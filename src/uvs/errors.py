@@ -74,6 +74,19 @@ class Fault(RuntimeError):
     """
 
 
+class StaleData(Fault):
+    """An arm's joint states stopped arriving, or only refused ones arrive (ROS 1 and ROS 2)."""
+
+
+class DriverFault(Fault):
+    """An arm's driver did not do what it was asked in time: it hung, died, refused, or its
+    controllers are not the ones the run needs (ROS 1 ``wam_node``, ROS 2 ros2_control)."""
+
+
+class NoTask(Fault):
+    """No valid task arrived in time (from the simulated system or the GUI's pick)."""
+
+
 class ConfigError(ValueError):
     """A configuration failed validation; ``problems`` lists every bad field."""
 

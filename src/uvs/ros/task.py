@@ -9,17 +9,13 @@ from __future__ import annotations
 
 import queue
 
-from uvs.errors import Fault
+from uvs.errors import NoTask
 from uvs.features.task import Task
 from uvs.ros.env import import_ros
 from uvs.ros.inputs import Refusals, Refused
 
 TASK_TOPIC = "/uvs_sim/task"
 MAX_TASK_CHARS = 100_000  # a task is a few hundred characters of JSON
-
-
-class NoTask(Fault):
-    """No valid task arrived in time."""
 
 
 def publish_task(task: Task, topic: str = TASK_TOPIC):  # noqa: ANN201 (rospy publisher)

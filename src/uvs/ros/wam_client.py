@@ -29,14 +29,13 @@ from typing import Any
 
 import numpy as np
 
-from uvs.clock import WallClock
-from uvs.errors import Fault, ParameterError, finite_vector, positive
+from uvs.clock import CLOCK_STALL, FollowedClock, WallClock
+from uvs.errors import DriverFault, Fault, ParameterError, StaleData, finite_vector, positive
 from uvs.protocols import JointLimits
 from uvs.robots import RobotDescription
 from uvs.ros import inputs
 from uvs.ros.env import check_master, import_ros, init_node
 from uvs.ros.messages import load
-from uvs.sim.pacing import CLOCK_STALL, FollowedClock
 
 log = logging.getLogger(__name__)
 
@@ -44,14 +43,6 @@ log = logging.getLogger(__name__)
 MOVE_SPEED, MOVE_ACCEL = 0.5, 0.5
 SETTLE_MARGIN = (2.0, 5.0)  # a move must settle within factor x its trapezoid's time + s
 SETTLE_CAP = 120.0  # s: the longest settle wait, whatever the move
-
-
-class StaleData(Fault):
-    """The robot's joint states stopped arriving (or only malformed ones arrive)."""
-
-
-class DriverFault(Fault):
-    """The wam_node did not serve a request in time (it hung, died or refused)."""
 
 
 def move_time(distance: float, speed: float = MOVE_SPEED, accel: float = MOVE_ACCEL) -> float:

@@ -40,14 +40,22 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from uvs.clock import WallClock
-from uvs.errors import Fault, ParameterError, choice, finite_vector, in_range, positive
+from uvs.clock import CLOCK_STALL, FollowedClock, WallClock
+from uvs.errors import (
+    DriverFault,
+    Fault,
+    ParameterError,
+    StaleData,
+    choice,
+    finite_vector,
+    in_range,
+    positive,
+)
 from uvs.protocols import JointLimits
 from uvs.robots import RobotDescription
 from uvs.ros2 import inputs, segments
 from uvs.ros2.controllers import Controllers, activation
 from uvs.ros2.polled import Polled
-from uvs.sim.pacing import CLOCK_STALL, FollowedClock
 
 log = logging.getLogger(__name__)
 
@@ -57,14 +65,6 @@ STILL = 1e-2  # rad/s: ... and with joints slower than this
 SETTLE_MARGIN = (2.0, 3.0)  # a move must settle within factor x its planned time + s
 LEAD = 0.05  # s: the most a state is moved on by its age to where the arm is now
 MIN_MOVE_TIME = 0.2  # s: the shortest move planned
-
-
-class StaleData(Fault):
-    """The arm's joint states stopped arriving (or only refused ones arrive)."""
-
-
-class DriverFault(Fault):
-    """The controllers did not do what they were asked in time."""
 
 
 def move_time(delta: np.ndarray, velocity: np.ndarray, speed: float) -> float:

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from uvs.errors import Fault
+from uvs.errors import NoTask
 from uvs.features.layout import FeatureLayout
 from uvs.features.live import LiveFeatures
 from uvs.features.pace import REACH, Governor, PacedArm
@@ -47,10 +47,6 @@ NODE_NAME = "uvs_servo"
 MAX_TASK_CHARS = 100_000  # a task is a few hundred characters of JSON
 # the preset a robot's name selects
 ROBOT_PRESETS = {"ur5e": "ur", "panda": "panda", "gen3": "kortex", "wam7": "wam7", "wam4": "wam4"}
-
-
-class NoTask(Fault):
-    """No valid task arrived in time."""
 
 
 class NodeLog(logging.Handler):

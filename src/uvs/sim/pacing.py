@@ -4,8 +4,8 @@ simulated ROS nodes), and a client's clock that follows one.
 :class:`Pacer` keeps a loop at most at real-time pace (it sleeps while the simulation is ahead of
 the wall clock, and forgets a backlog instead of racing to catch it up) and measures the real-time
 factor: simulated seconds per wall second over a sliding window, handed to ``report`` every
-``report_every`` wall seconds and logged every ``log_every``. :class:`FollowedClock` is the
-client's side.
+``report_every`` wall seconds and logged every ``log_every``. The client's side is
+:class:`uvs.clock.FollowedClock`.
 """
 
 from __future__ import annotations
@@ -23,9 +23,6 @@ log = logging.getLogger(__name__)
 BEHIND = 0.1  # s: a loop this far behind the wall clock drops the backlog instead of racing
 REAL_TIME_BACKLOG = 1.0  # s: the backlog a real-time loop still catches up (after a render)
 SAMPLE = 0.05  # s of wall time between real-time factor samples
-# s of wall time a followed clock may stand still: a simulation waits for its camera's frames,
-# which a loaded machine renders in well under this; a dead one is caught sooner by ``alive``
-CLOCK_STALL = 10.0
 
 
 class Pacer:
@@ -96,46 +93,3 @@ class Pacer:
         if wall - self._logged >= self.log_every and len(self._samples) >= 2:
             self._logged = wall
             log.info("%s: real-time factor %.2f", self.name, self.factor())
-
-
-class FollowedClock:
-    """Another process's simulated time (ROS time on ``/clock``) as a run's clock: ``sleep``
-    waits until ``now()`` has advanced by the seconds asked, checking the source all along.
-
-    Two watchdogs, because a simulation's clock legitimately stands still (while it waits for a
-    camera frame to render, for as long as a loaded machine needs): ``alive()`` raises the
-    moment the simulation is dead (e.g. its joint states, published on every loop pass even
-    while it waits, stopped: within their own staleness bound), and a clock that stood still
-    for ``stalled`` wall seconds, a bound no render reaches, raises ``error(reason)`` (a
-    simulation that hangs while still publishing). The stand-still is measured across calls.
-    """
-
-    def __init__(
-        self,
-        now: Callable[[], float],
-        stalled: float,
-        error: Callable[[str], Exception],
-        alive: Callable[[], object] = lambda: None,
-        poll: float = 0.005,
-    ) -> None:
-        self.now, self.stalled, self.alive = now, positive("stalled", stalled), alive
-        self._error, self._poll = error, poll
-        self._last, self._since = -math.inf, time.monotonic()
-
-    def check(self) -> float:
-        """The followed time, after both watchdogs (raises if the source is dead or hangs)."""
-        self.alive()
-        now, wall = self.now(), time.monotonic()
-        if now != self._last:
-            self._last, self._since = now, wall
-        elif wall - self._since > self.stalled:
-            raise self._error(
-                f"the simulated clock stopped at {now:.3f} s for over {self.stalled:g} s "
-                "(the simulation hangs)"
-            )
-        return now
-
-    def sleep(self, seconds: float) -> None:
-        end = self.check() + seconds
-        while self.check() < end:
-            time.sleep(self._poll)
