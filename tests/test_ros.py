@@ -54,7 +54,7 @@ def _settled(client, timeout: float = SETTLE_TIMEOUT) -> np.ndarray:
     deadline, still_since = time.monotonic() + timeout, None
     while time.monotonic() < deadline:
         with client._lock:
-            _, q, qdot = client._state
+            q, qdot = client._states.reading.q, client._states.reading.qdot
         if np.linalg.norm(qdot) < 1e-3:
             still_since = still_since or time.monotonic()
             if time.monotonic() - still_since >= 0.2:

@@ -30,8 +30,8 @@ from typing import Any
 import numpy as np
 
 from uvs.clock import CLOCK_STALL, FollowedClock, WallClock
-from uvs.errors import DriverFault, Fault, ParameterError, StaleData, finite_vector, positive
-from uvs.protocols import JointLimits
+from uvs.errors import DriverFault, Fault, ParameterError, StaleData, positive
+from uvs.hardware.joint_states import ActiveJoints, LatestJointState
 from uvs.robots import RobotDescription
 from uvs.ros import inputs
 from uvs.ros.env import check_master, import_ros, init_node
@@ -96,25 +96,20 @@ class WamClient:
     ) -> None:
         self.robot, self.ns = robot, namespace.rstrip("/")
         self.dof = robot.dof
-        self.active_joints = tuple(int(j) for j in active_joints)
-        if not self.active_joints or any(not 0 <= j < self.dof for j in self.active_joints):
-            raise ParameterError("active_joints", active_joints, f"indices in 0..{self.dof - 1}")
-        self.joint_names = tuple(robot.names[j] for j in self.active_joints)
-        idx = list(self.active_joints)
-        self.limits = JointLimits(
-            np.asarray(robot.lower)[idx],
-            np.asarray(robot.upper)[idx],
-            np.asarray(robot.velocity_limits)[idx],
-        )
+        self.joints = ActiveJoints(robot, active_joints)
+        self.active_joints, self.joint_names = self.joints.indices, self.joints.names
+        self.limits = self.joints.limits
         self.rate = positive("rate", rate)
         if self.rate < 10:
             raise ParameterError("rate", rate, "at least 10 Hz (the node holds after 0.3 s)")
-        self.stale_after = positive("stale_after", stale_after)
         self.service_timeout = positive("service_timeout", service_timeout)
         self._lock = threading.Lock()
-        self._state: tuple[float, np.ndarray, np.ndarray] | None = None
-        self._velocity: np.ndarray | None = None  # full-length command while streaming
         self.refused = inputs.Refusals(f"{self.ns}/joint_states")
+        self._states = LatestJointState(
+            f"{self.ns}/joint_states", stale_after, self.refused, self._lock
+        )
+        self.stale_after = self._states.stale_after
+        self._velocity: np.ndarray | None = None  # full-length command while streaming
 
         check_master(timeout=min(3.0, connect_timeout))
         rospy = import_ros("rospy")
@@ -163,8 +158,8 @@ class WamClient:
         if not rospy.rostime.is_wallclock() and rospy.get_rostime().is_zero():
             clock = rospy.resolve_name("/clock")
             return StaleData(f"no {clock} {within}: is the simulation (/use_sim_time) running?")
-        if self._state is None:
-            return StaleData(f"no {self.ns}/joint_states {within}" + self.refused.note())
+        if (missing := self._states.missing(within)) is not None:
+            return missing
         if not self._pub.get_num_connections():
             return DriverFault(
                 f"nothing subscribes {self.ns}/jnt_vel_cmd {within}: is wam_node running?"
@@ -178,39 +173,18 @@ class WamClient:
             self.refused(exc)
             return
         with self._lock:
-            self._state = (time.monotonic(), q, qdot)
-
-    def _age(self) -> float:
-        """Seconds since the last accepted joint state (call under the lock)."""
-        return time.monotonic() - self._state[0]
-
-    def _stale(self, age: float) -> StaleData:
-        return StaleData(
-            f"{self.ns}/joint_states are {age:.2f} s old (limit {self.stale_after} s)"
-            + self.refused.note()
-        )
+            self._states.put(q, qdot)
 
     def _full_positions(self) -> np.ndarray:
-        with self._lock:
-            age, q = self._age(), self._state[1]
-        if age > self.stale_after:
-            raise self._stale(age)
-        return q.copy()
+        return self._states.positions()
 
     def joint_positions(self) -> np.ndarray:
-        return self._full_positions()[list(self.active_joints)]
-
-    def _expand(self, name: str, q: np.ndarray, base: np.ndarray) -> np.ndarray:
-        full = base.copy()
-        full[list(self.active_joints)] = finite_vector(name, q, len(self.active_joints))
-        return full
+        return self.joints.of(self._full_positions())
 
     def move_to(self, q: np.ndarray, blocking: bool = True) -> None:
         """``joint_move`` to ``q`` (refused outside the limits); if blocking, waits until settled
         (within :func:`settle_timeout` of the move)."""
-        target = self._expand("q", q, self.locked)
-        if not self.limits.contains(target[list(self.active_joints)]):
-            raise ParameterError("q", q, f"within {self.limits.lower} .. {self.limits.upper}")
+        target = self.joints.target(q, self.locked)
         self.stop()
         start = self._full_positions()  # StaleData: no move from an unknown position
         request = target.astype(np.float32).tolist()
@@ -222,7 +196,7 @@ class WamClient:
         while blocking:
             now_q = self._full_positions()  # raises on stale states
             with self._lock:
-                now_qdot = self._state[2]
+                now_qdot = self._states.reading.qdot
             still = now_qdot is None or np.linalg.norm(now_qdot) < 1e-2
             if np.max(np.abs(now_q - target)) < 2e-3 and still:
                 self._moving = False
@@ -236,16 +210,11 @@ class WamClient:
 
     def command_velocity(self, qdot: np.ndarray) -> None:
         """Stream ``qdot`` (active joints; others 0) until the next command or ``stop``."""
-        qdot = finite_vector("qdot", qdot, len(self.active_joints))
-        too_fast = np.abs(qdot) > self.limits.velocity
-        if np.any(too_fast):
-            log.warning("velocity %s clipped to the joint limits %s", qdot, self.limits.velocity)
-            qdot = np.clip(qdot, -self.limits.velocity, self.limits.velocity)
-        full = self._expand("qdot", qdot, np.zeros(self.dof))
+        full = self.joints.velocity(qdot)
         with self._lock:
-            if (age := self._age()) > self.stale_after:
+            if (stale := self._states.stale()) is not None:
                 self._end_stream()
-                raise self._stale(age)
+                raise stale
             if self._velocity is None:  # wam_node applies the first message as zero
                 self._pub.publish(self._msgs.RTJointVel(velocities=[0.0] * self.dof))
             self._velocity, self._moving = full, False  # the node: velocity beats a move
@@ -255,8 +224,8 @@ class WamClient:
         with self._lock:  # publish under the lock: a stop() can never be overtaken
             if self._velocity is None:
                 return
-            if (age := self._age()) > self.stale_after:
-                log.error("%s; velocity stream stopped", self._stale(age))
+            if (stale := self._states.stale()) is not None:
+                log.error("%s; velocity stream stopped", stale)
                 self._end_stream()
             else:
                 self._pub.publish(self._msgs.RTJointVel(velocities=self._velocity.tolist()))

@@ -41,17 +41,8 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from uvs.clock import CLOCK_STALL, FollowedClock, WallClock
-from uvs.errors import (
-    DriverFault,
-    Fault,
-    ParameterError,
-    StaleData,
-    choice,
-    finite_vector,
-    in_range,
-    positive,
-)
-from uvs.protocols import JointLimits
+from uvs.errors import DriverFault, Fault, ParameterError, StaleData, choice, in_range, positive
+from uvs.hardware.joint_states import ActiveJoints, LatestJointState
 from uvs.robots import RobotDescription
 from uvs.ros2 import inputs, segments
 from uvs.ros2.controllers import Controllers, activation
@@ -104,27 +95,27 @@ class Ros2Arm:
             raise ParameterError(
                 "joints", list(controllers.joints), f"{self.dof} names (the {robot.name}'s joints)"
             )
-        self.active_joints = tuple(int(j) for j in active_joints)
-        if not self.active_joints or any(not 0 <= j < self.dof for j in self.active_joints):
-            raise ParameterError("active_joints", active_joints, f"indices in 0..{self.dof - 1}")
+        self.joints = ActiveJoints(robot, active_joints, controllers.joint_names)
+        self.active_joints, self.joint_names = self.joints.indices, self.joints.names
+        self.limits = self.joints.limits
         self.interface = choice("interface", interface, INTERFACES)
         velocity = interface == "velocity"
         if not velocity and controllers.trajectory is None:
             raise ParameterError(  # a forward position controller's commands would jump
                 "interface", interface, "'velocity' (no trajectory controller is named)"
             )
-        self._idx = list(self.active_joints)
         self._names = list(controllers.joint_names)
-        self.joint_names = tuple(self._names[j] for j in self._idx)
-        self.limits = JointLimits(
-            np.asarray(robot.lower)[self._idx],
-            np.asarray(robot.upper)[self._idx],
-            np.asarray(robot.velocity_limits)[self._idx],
-        )
         self._full_limits = np.asarray(robot.velocity_limits, float)
         self.rate = in_range("rate", rate, 10.0, 1000.0)
-        self.stale_after = positive("stale_after", stale_after)
         self.speed = speed
+        stale_after = positive("stale_after", stale_after)  # before subscribing
+        self._lock = threading.Lock()
+        self.refused = inputs.Refusals(controllers.joint_states)
+        self._polled = Polled(node, JointState, controllers.joint_states)
+        self._states = LatestJointState(
+            self._polled.subscription.topic_name, stale_after, self.refused, self._lock, self._take
+        )
+        self.stale_after = self._states.stale_after
         if node.get_parameter("use_sim_time").value:  # with the watchdogs of the simulation
             ros_clock = node.get_clock()
             self.clock = FollowedClock(
@@ -142,9 +133,6 @@ class Ros2Arm:
         self._activate = activation(self.controller, other)
         self._Float64MultiArray = Float64MultiArray
         self._trajectory = (JointTrajectory, JointTrajectoryPoint)
-        self._lock = threading.Lock()
-        # arrival (monotonic), positions, velocities (or None), header stamp (s)
-        self._state: tuple[float, np.ndarray, np.ndarray | None, float] | None = None
         self._velocity: np.ndarray | None = None  # full-length command while it holds
         self._goal: tuple[np.ndarray, float] | None = None  # velocity interface: target, deadline
         self._sent = np.zeros(self.dof)  # velocity interface: the last velocity sent
@@ -153,8 +141,6 @@ class Ros2Arm:
         # checks that raise a Fault when the arm must not go on (e.g. the camera's staleness):
         # run while a move settles and on every stream tick while a command holds
         self.watches: list[Callable[[], None]] = []
-        self.refused = inputs.Refusals(controllers.joint_states)
-        self._states = Polled(node, JointState, controllers.joint_states)
         kind = Float64MultiArray if velocity else JointTrajectory
         topic = controllers.velocity_topic if velocity else controllers.position_topic
         self._pub = node.create_publisher(kind, topic, 10)
@@ -209,7 +195,7 @@ class Ros2Arm:
     # --- readings -------------------------------------------------------------------------
     def _take(self) -> None:
         """Take the newest joint state if one arrived since the last (under the lock)."""
-        taken = self._states.take()
+        taken = self._polled.take()
         if taken is None:
             return
         msg, arrived = taken
@@ -218,7 +204,7 @@ class Ros2Arm:
         except inputs.Refused as exc:
             self.refused(exc)
             return
-        self._state = (arrived, q, qdot, msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+        self._states.put(q, qdot, msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, arrived)
 
     def _missing(self, within: str) -> StaleData | None:
         """What the arm waits for before it may be driven (the error if it never comes): on ROS
@@ -226,48 +212,23 @@ class Ros2Arm:
         would end at once), and a usable joint state."""
         if isinstance(self.clock, FollowedClock) and not self.node.get_clock().now().nanoseconds:
             return StaleData(f"no /clock {within}: is the simulation (use_sim_time) running?")
-        with self._lock:
-            self._take()
-            if self._state is None:
-                topic = self._states.subscription.topic_name
-                return StaleData(f"no usable {topic} {within}{self.refused.note()}")
-        return None
-
-    def _age(self) -> float:
-        """Seconds since the newest accepted joint state arrived (under the lock)."""
-        self._take()
-        return time.monotonic() - self._state[0]
-
-    def _stale(self, age: float) -> StaleData:
-        return StaleData(
-            f"{self._states.subscription.topic_name} are {age:.2f} s old "
-            f"(limit {self.stale_after} s){self.refused.note()}"
-        )
+        return self._states.missing(within)
 
     def _now_state(self) -> tuple[np.ndarray, np.ndarray]:
         """Where the arm is now and its velocity, from the newest state moved on by its age on
         the controllers' clock (the node's now - the state's stamp: ROS time on a simulation,
         which may run slower than the wall clock), at most :data:`LEAD` (hosts' clocks apart);
         under the lock. The velocity is the command's when the states carry none."""
-        _, q, qdot, stamp = self._state
+        _, q, qdot, stamp = self._states.reading
         if qdot is None:
             qdot = np.zeros(self.dof) if self._velocity is None else self._velocity
         return q + qdot * float(np.clip(self._node_time() - stamp, 0.0, LEAD)), qdot
 
     def _full_positions(self) -> np.ndarray:
-        with self._lock:
-            age, q = self._age(), self._state[1]
-        if age > self.stale_after:
-            raise self._stale(age)
-        return q.copy()
+        return self._states.positions()
 
     def joint_positions(self) -> np.ndarray:
-        return self._full_positions()[self._idx]
-
-    def _expand(self, name: str, q: np.ndarray, base: np.ndarray) -> np.ndarray:
-        full = base.copy()
-        full[self._idx] = finite_vector(name, q, len(self._idx))
-        return full
+        return self.joints.of(self._full_positions())
 
     # --- commands -------------------------------------------------------------------------
     def _send_velocity(self, full: np.ndarray) -> None:
@@ -280,9 +241,7 @@ class Ros2Arm:
     def move_to(self, q: np.ndarray, blocking: bool = True) -> None:
         """Move to ``q`` (refused outside the limits) in a time set by :attr:`speed`; if
         blocking, wait until it is there and still, within :data:`SETTLE_MARGIN` of that."""
-        target = self._expand("q", q, self.locked)
-        if not self.limits.contains(target[self._idx]):
-            raise ParameterError("q", q, f"within {self.limits.lower} .. {self.limits.upper}")
+        target = self.joints.target(q, self.locked)
         start = self._full_positions()  # StaleData: no move from an unknown position
         duration = move_time(target - start, self._full_limits, self.speed)
         factor, margin = SETTLE_MARGIN
@@ -313,7 +272,7 @@ class Ros2Arm:
             self._watch()
             now_q = self._full_positions()
             with self._lock:
-                qdot, goal, failure = self._state[2], self._goal, self._failure
+                qdot, goal, failure = self._states.reading.qdot, self._goal, self._failure
             if failure is not None:
                 raise failure
             still = qdot is None or float(np.max(np.abs(qdot))) < STILL
@@ -330,15 +289,11 @@ class Ros2Arm:
 
     def command_velocity(self, qdot: np.ndarray) -> None:
         """Hold ``qdot`` (active joints; the others 0) until the next command or ``stop``."""
-        qdot = finite_vector("qdot", qdot, len(self._idx))
-        if np.any(np.abs(qdot) > self.limits.velocity):
-            log.warning("velocity %s clipped to the joint limits %s", qdot, self.limits.velocity)
-            qdot = np.clip(qdot, -self.limits.velocity, self.limits.velocity)
-        full = self._expand("qdot", qdot, np.zeros(self.dof))
+        full = self.joints.velocity(qdot)
         with self._lock:
-            if (age := self._age()) > self.stale_after:
+            if (stale := self._states.stale()) is not None:
                 self._end()
-                raise self._stale(age)
+                raise stale
             self._velocity, self._goal, self._moving = full, None, False
             self._send()
 
@@ -363,8 +318,8 @@ class Ros2Arm:
         with self._lock:  # publish under the lock: a stop() is never overtaken
             if self._velocity is None and self._goal is None:
                 return
-            if (age := self._age()) > self.stale_after:
-                log.error("%s; commands stopped", self._stale(age))
+            if (stale := self._states.stale()) is not None:
+                log.error("%s; commands stopped", stale)
                 self._end()
                 return
         try:
@@ -383,7 +338,7 @@ class Ros2Arm:
         target, deadline = self._goal
         q, qdot = self._now_state()
         error = target - q
-        measured = self._state[2]
+        measured = self._states.reading.qdot
         moving = measured is not None and float(np.max(np.abs(measured))) >= STILL
         if float(np.max(np.abs(error))) < SETTLED and not moving:
             self._goal = None
@@ -410,7 +365,7 @@ class Ros2Arm:
             return
         if self.interface == "velocity":
             self._send_velocity(np.zeros(self.dof))
-        elif time.monotonic() - self._state[0] <= self.stale_after:
+        elif time.monotonic() - self._states.reading.arrived <= self.stale_after:
             self._send_trajectory(segments.to_rest(*self._now_state()))
         else:  # where it is is unknown: a segment ends at rest by itself
             log.error("no stop sent to %s: the joint states are stale", self.controller)
@@ -423,11 +378,11 @@ class Ros2Arm:
 
     def close(self) -> None:
         """Stop, then leave the graph (the node stays the caller's)."""
-        if self._state is not None:
+        if self._states.reading is not None:
             self.stop()
         streamer = getattr(self, "_streamer", None)
         if streamer is not None:
             self._closed.set()
             streamer.join(timeout=1.0)
         self.node.destroy_publisher(self._pub)
-        self._states.close()
+        self._polled.close()
