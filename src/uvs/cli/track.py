@@ -35,6 +35,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "video (H.264 MP4).",
         epilog="examples:\n  uvs track clip.mp4 --box 300,200,60,60\n"
         "  uvs track frames/ --tracker lmes --corners 10,10,60,12,58,70,8,66 --output out.mp4\n"
+        "  uvs track clip.mp4 --box 300,200,60,60 --tracker hierarchical --hierarchy translation\n"
         "  uvs track webcam:0 --point 320,240 --tracker lk",
         formatter_class=HelpFormatter,
     )
@@ -64,6 +65,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     parser.add_argument(
         "--levels", type=int, help=f"pyramid levels (default: {defaults.levels}){unset}"
+    )
+    parser.add_argument(
+        "--hierarchy",
+        help="hierarchical: the SSMs searched before --ssm, rising DOF, comma-separated "
+        f"(default: {','.join(defaults.hierarchy)}){unset}",
     )
     parser.add_argument(
         "--redetect",
@@ -126,7 +132,8 @@ def annotate(rgb: np.ndarray, state: TrackState) -> np.ndarray:
 def run(args: argparse.Namespace) -> int:
     if args.max_frames < 0:
         raise ParameterError("max-frames", args.max_frames, "an integer >= 0")
-    options = {"resolution": args.resolution, "levels": args.levels}
+    hierarchy = None if args.hierarchy is None else tuple(args.hierarchy.split(","))
+    options = {"resolution": args.resolution, "levels": args.levels, "hierarchy": hierarchy}
     given = {key: value for key, value in options.items() if value is not None}
     if args.tracker in OPENCV_TRACKERS and given:
         key = sorted(given)[0]

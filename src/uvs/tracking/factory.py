@@ -11,6 +11,7 @@ from uvs.protocols import Tracker
 from uvs.tracking.am import make_am
 from uvs.tracking.composite import FITS, Cascade, Parallel, PatchGrid, Pyramid
 from uvs.tracking.guard import FailureDetector
+from uvs.tracking.hierarchical import HIERARCHY, check_hierarchy, hierarchical
 from uvs.tracking.opencv import BoxTracker, ECCTracker, LKTracker
 from uvs.tracking.particle import ParticleFilter
 from uvs.tracking.parts import SearchMethod
@@ -21,7 +22,19 @@ from uvs.tracking.registration import RegistrationTracker
 from uvs.tracking.search import ESM, ForwardAdditive, ForwardCompositional, InverseCompositional
 from uvs.tracking.ssm import TRANSLATION, make_ssm
 
-SEARCH_METHODS = ("fa", "fc", "ic", "esm", "pf", "pffc", "lmes", "cascade", "parallel")
+SEARCH_METHODS = (
+    "fa",
+    "fc",
+    "ic",
+    "esm",
+    "pf",
+    "pffc",
+    "lmes",
+    "hierarchical",
+    "cascade",
+    "parallel",
+)
+ITERATIVE = ("fa", "fc", "ic", "esm")
 ALIASES = {"falk": "fa", "fclk": "fc", "iclk": "ic"}
 OPENCV_TRACKERS = ("lk", "csrt", "kcf", "mosse", "mil", "ecc")
 TRACKERS = SEARCH_METHODS + tuple(ALIASES) + OPENCV_TRACKERS
@@ -61,6 +74,9 @@ class RegistrationParams:
     patch_iterations: int = 10
     fit: str = "lmeds"  # LMES robust fit: lmeds or ransac
     parts: tuple[str, ...] = ("esm", "ic")  # members of "cascade" / "parallel"
+    # "hierarchical": the SSMs (rising DOF) searched before the tracker's ssm, and their search
+    hierarchy: tuple[str, ...] = HIERARCHY
+    hierarchy_search: str = "esm"
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -90,6 +106,8 @@ class RegistrationParams:
             choice("parts", part, [m for m in SEARCH_METHODS if m not in ("cascade", "parallel")])
         if len(self.parts) < 1:
             raise ParameterError("parts", self.parts, "at least one search method")
+        check_hierarchy(self.hierarchy)
+        choice("hierarchy_search", self.hierarchy_search, ITERATIVE)
 
 
 def build_search(
@@ -121,6 +139,10 @@ def _search(
         return ParticleFilter(coarse, rng, p.particles, p.pf_iterations, p.pf_sigma)
     if name == "pffc":
         return Cascade([_search("pf", model, p, rng), _search("fc", model, p, rng)])
+    if name == "hierarchical":
+        return hierarchical(
+            model, p.hierarchy, lambda level: _search(p.hierarchy_search, level, p, rng)
+        )
     if name == "lmes":
         patch_model = Model(TRANSLATION, model.am, p.patch_resolution)
 
@@ -146,6 +168,7 @@ SEARCH_OPTIONS = {
     "pf": _PF,
     "pffc": _PF | _ITERATIVE,
     "lmes": _LMES,
+    "hierarchical": _ITERATIVE | {"hierarchy", "hierarchy_search"},
 }
 _SPECIFIC = frozenset().union(*SEARCH_OPTIONS.values()) | {"parts"}
 
@@ -165,8 +188,8 @@ def make_tracker(
     fallback: bool | None = None,
     **options: object,
 ) -> Tracker:
-    """A tracker by name: a search method (fa, fc, ic, esm, pf, pffc, lmes, cascade, parallel)
-    on ``am`` x ``ssm`` (default :data:`DEFAULT_AM` x :data:`DEFAULT_SSM`) with
+    """A tracker by name: a search method (fa, fc, ic, esm, pf, pffc, lmes, hierarchical,
+    cascade, parallel) on ``am`` x ``ssm`` (default :data:`DEFAULT_AM` x :data:`DEFAULT_SSM`) with
     :class:`RegistrationParams` ``options``, or an OpenCV tracker (lk, csrt, kcf, mosse, mil,
     ecc) with its constructor's options (ECC takes ``ssm`` affine or homography, no ``am``).
 
