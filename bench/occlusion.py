@@ -50,6 +50,7 @@ TRACKERS = (
     ("esm-pyr3", "esm", {"levels": 3}),
     ("ic", "ic", {}),
     ("lmes", "lmes", {}),
+    ("hierarchical", "hierarchical", {}),
     ("pffc", "pffc", {}),
     ("ecc (OpenCV)", "ecc", {}),
     ("csrt (OpenCV)", "csrt", {}),

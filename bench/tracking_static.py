@@ -6,7 +6,8 @@ started there on the same picture, must bring the RMS corner error to <= 1 px wi
 iterations (then, continuing from there, within 30). Every search method x {SSD, ZNCC} x
 {affine, homography} runs beside OpenCV's findTransformECC on the same perturbations.
 
-Run: .venv/bin/python bench/tracking_static.py [--trials 100] [--workers 2]
+Run: .venv/bin/python bench/tracking_static.py [--trials 100] [--workers 2] [--methods esm ...]
+(labels of ``METHODS``; all by default)
 Writes docs/tracking_static.png and prints the table.
 """
 
@@ -42,6 +43,7 @@ METHODS = (
     ("pf", {}),
     ("pffc", {}),
     ("lmes", {}),
+    ("hierarchical", {}),
     ("esm", {"levels": 3}),
     ("ic", {"levels": 3}),
 )
@@ -126,12 +128,14 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="docs/tracking_static.png")
+    parser.add_argument("--methods", nargs="+", help="labels of METHODS (default: all)")
     args = parser.parse_args()
+    chosen = [m for m in METHODS if args.methods is None or label(*m) in args.methods]
     keys = []
     for ssm in ("affine", "homography"):
         keys.append((ssm, "-", "ecc", {}))
         for am in ("ssd", "ncc"):
-            keys += [(ssm, am, name, options) for name, options in METHODS]
+            keys += [(ssm, am, name, options) for name, options in chosen]
     jobs = [(key, args.trials, args.seed) for key in keys]
     t0 = time.perf_counter()
     with Pool(args.workers) as pool:

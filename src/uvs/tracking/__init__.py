@@ -3,7 +3,8 @@
 Registration-based trackers in the style of MTF (Singh 2018) are built from three swappable parts:
 a state-space model (:mod:`.ssm`: translation, similarity, affine, homography), an appearance
 model (:mod:`.am`: SSD, ZNCC) and a search method (:mod:`.search`: FALK, FCLK, ICLK, ESM;
-:mod:`.particle`: particle filter; :mod:`.composite`: pyramid, cascade, parallel, LMES patch grid).
+:mod:`.particle`: particle filter; :mod:`.composite`: pyramid, cascade, parallel, LMES patch grid;
+:mod:`.hierarchical`: translation, then similarity, then the tracker's SSM).
 OpenCV's trackers (:mod:`.opencv`: pyramidal LK, CSRT, KCF, MOSSE, MIL, ECC) share the protocol.
 The parts' protocols are in :mod:`.parts`. Build any tracker by name with :func:`make_tracker`;
 the default (:data:`DEFAULT_TRACKER`, :data:`DEFAULT_AM`, :data:`DEFAULT_SSM`) is ESM + NCC +
