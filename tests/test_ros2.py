@@ -393,8 +393,8 @@ def test_uvs_ros2_servo_records_its_run_folder_and_publishes_the_overlay(
     require("mujoco")
     from std_msgs.msg import String
 
-    from uvs.ros2.sim import latched
     from uvs.ros2.sim_mujoco import MujocoSystem
+    from uvs.ros2.task import latched
     from uvs.runs.build import demo_world
 
     world, task = demo_world(0)
@@ -563,12 +563,14 @@ def test_sim_time_frames_carry_their_simulated_instant(graph: Graph) -> None:
 
 
 def test_a_uvs_session_on_sim_time_measures_on_the_simulations_clock(graph: Graph) -> None:
-    """``connect(..., use_sim_time=True)`` on the simulated system with /clock: the arm's clock
+    """``connect`` with ``ros2.use_sim_time`` on the simulated system with /clock: the arm's clock
     follows it and the tracked features are measured between waits of simulated time."""
     require("mujoco")
     from uvs.clock import FollowedClock
-    from uvs.ros2.node import Ros2Settings, connect
+    from uvs.ros2.node import connect
     from uvs.ros2.sim_mujoco import MujocoSystem
+    from uvs.runs.config import RunConfig
+    from uvs.runs.worlds.ros2 import settings
     from uvs.runs.build import demo_world
 
     world, task = demo_world(0)
@@ -582,8 +584,9 @@ def test_a_uvs_session_on_sim_time_measures_on_the_simulations_clock(graph: Grap
     )
     system.start()
     try:
-        settings = Ros2Settings(camera_namespace="/sim_time/camera", connect_timeout=60.0)
-        session = connect(settings, graph.context.get_domain_id(), use_sim_time=True)
+        ros2 = {"camera_namespace": "/sim_time/camera", "connect_timeout": 60.0}
+        ros2 |= {"domain": graph.context.get_domain_id(), "use_sim_time": True}
+        session = connect(settings(RunConfig(world="ros2", ros2=ros2)))
         try:
             assert isinstance(session.arm.clock, FollowedClock)
             measured = []

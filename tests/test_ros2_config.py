@@ -32,7 +32,7 @@ from uvs.errors import ConfigError, ParameterError, validated
 from uvs.ros2 import env, params
 from uvs.ros2.env import Graph, private_domain
 from uvs.ros2.status import PausableStop, RunStatus
-from uvs.runs.build import ros2_settings
+from uvs.runs.worlds.ros2 import settings as ros2_settings
 from uvs.runs.config import RunConfig, load_config
 
 ROOT = Path(__file__).parents[1]
@@ -274,7 +274,7 @@ def test_status_topic_and_the_stop_and_pause_services(graph: Graph) -> None:
     status = RunStatus(graph.node("uvs_servo_status"), stop)
     heard = []
     probe = graph.node("status_probe")
-    from uvs.ros2.sim import latched
+    from uvs.ros2.task import latched
 
     probe.create_subscription(
         String, "/uvs_servo_status/status", lambda m: heard.append(json.loads(m.data)), latched()
@@ -473,8 +473,8 @@ def test_servo_gui_picks_on_ros2_and_the_pause_service_holds_the_arm(
     if shutil.which("xdotool") is None:  # pragma: no cover
         missing_dependency("xdotool, to drive the window (Debian xdotool)")
     from uvs.ros2.controllers import preset
-    from uvs.ros2.sim import latched
     from uvs.ros2.sim_mujoco import MujocoSystem
+    from uvs.ros2.task import latched
     from uvs.runs.build import demo_world
 
     world, task = demo_world(0)

@@ -32,7 +32,8 @@ from uvs.ros import wam_client
 from uvs.ros.camera_topics import RosCamera, StaleFrames
 from uvs.ros.env import import_ros
 from uvs.ros.messages import load
-from uvs.ros.task import NoTask, wait_for_task
+from uvs.errors import NoTask
+from uvs.ros.task import wait_for_task
 from uvs.ros.wam_client import DriverFault, StaleData, WamClient, move_time
 
 rospy = import_ros("rospy")
@@ -284,12 +285,11 @@ def test_images_honour_step_and_byte_order() -> None:
 
 def test_tasks_and_addresses_are_checked() -> None:
     from uvs.errors import ParameterError
+    from uvs.features.task_topic import parse_task
     from uvs.ros.env import check_address
-    from uvs.ros.inputs import Refused
-    from uvs.ros.task import parse_task
 
     for text in ("", "[]", "{}", '{"regions": [[1]], "goal": [1, 2]}', "[" * 5000, "x" * 10**6):
-        with pytest.raises(Refused):
+        with pytest.raises(ValueError, match="task"):
             parse_task(text)
     assert parse_task('{"regions": [[1, 2]], "goal": [3, 4]}').goal.tolist() == [3.0, 4.0]
     for good in ("127.0.0.1", "192.168.1.20", "wam-pc.lab", "::1"):

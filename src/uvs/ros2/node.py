@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-import queue
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -24,7 +23,6 @@ from typing import Any
 
 import numpy as np
 
-from uvs.errors import NoTask
 from uvs.features.layout import FeatureLayout
 from uvs.features.live import LiveFeatures
 from uvs.features.pace import REACH, Governor, PacedArm
@@ -32,19 +30,17 @@ from uvs.features.task import Task
 from uvs.interface.gui_run import GuiRun, pick_task
 from uvs.interface.overlay_frames import FRAME_ID, OVERLAY_TOPIC, OverlayFrames
 from uvs.robots import robot
-from uvs.ros2 import inputs
 from uvs.ros2.arm import Ros2Arm
 from uvs.ros2.camera import NAMESPACE, Ros2Camera, image_message
 from uvs.ros2.controllers import PRESETS, Controllers
 from uvs.ros2.env import Graph
-from uvs.ros2.sim import TASK_TOPIC, latched
 from uvs.ros2.status import PausableStop, RunStatus
+from uvs.ros2.task import wait_for_task
 from uvs.tracking import make_tracker
 
 log = logging.getLogger(__name__)
 
 NODE_NAME = "uvs_servo"
-MAX_TASK_CHARS = 100_000  # a task is a few hundred characters of JSON
 # the preset a robot's name selects
 ROBOT_PRESETS = {"ur5e": "ur", "panda": "panda", "gen3": "kortex", "wam7": "wam7", "wam4": "wam4"}
 
@@ -119,32 +115,6 @@ def ros2_overlay(
             node.destroy_publisher(pub)
 
     return OverlayFrames(layout, publish, goal, close)
-
-
-def wait_for_task(node, topic: str = TASK_TOPIC, timeout: float = 10.0) -> Task:  # noqa: ANN001
-    """The first valid task on ``topic`` (latched by the simulated system)."""
-    from std_msgs.msg import String
-
-    refused, tasks = inputs.Refusals(topic), queue.Queue()
-
-    def on_task(msg) -> None:  # noqa: ANN001
-        try:
-            if len(msg.data) > MAX_TASK_CHARS:
-                raise inputs.Refused(f"a task of {len(msg.data)} characters")
-            tasks.put(Task.from_json(msg.data))
-        except (inputs.Refused, ValueError, KeyError, TypeError, IndexError) as exc:
-            refused(exc)
-
-    subscription = node.create_subscription(String, topic, on_task, latched())
-    try:
-        return tasks.get(timeout=timeout)
-    except queue.Empty:
-        raise NoTask(
-            f"no task on {topic} within {timeout} s{refused.note()}: start `uvs ros2 sim` or "
-            "give a region and a target"
-        ) from None
-    finally:
-        node.destroy_subscription(subscription)
 
 
 @dataclass(frozen=True)

@@ -46,31 +46,19 @@ from collections.abc import Callable
 import numpy as np
 
 from uvs.errors import ParameterError, choice, finite_vector
-from uvs.features.task import Task
 from uvs.protocols import Camera, Frame
 from uvs.ros2 import inputs
 from uvs.ros2.camera import NAMESPACE, CameraPublisher
 from uvs.ros2.controllers import Controllers
 from uvs.ros2.sim_trajectory import JointPath, Waypoint, waypoints
+from uvs.ros2.task import latched
 from uvs.sim.pacing import BEHIND, REAL_TIME_BACKLOG, Pacer
 
 log = logging.getLogger(__name__)
 
-TASK_TOPIC = "/uvs_sim/task"
 FACTOR_TOPIC = "/uvs/sim/real_time_factor"
 CAMERA_SWITCH_TOPIC = "/uvs_sim/camera_enabled"
 ACTIVE = ("trajectory", "velocity")  # the position-side controller, or the velocity one
-
-
-def latched(depth: int = 1):  # noqa: ANN201 (rclpy QoSProfile)
-    """A reliable, transient-local QoS: late subscribers get the last message (ROS 1's latch)."""
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-
-    return QoSProfile(
-        depth=depth,
-        reliability=ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL,
-    )
 
 
 class SimControl:
@@ -277,12 +265,3 @@ class SimControl:
         self._stop.set()
         if self._thread.is_alive():
             self._thread.join(timeout=5.0)
-
-
-def publish_task(node, task: Task, topic: str = TASK_TOPIC):  # noqa: ANN001, ANN201
-    """Latch ``task`` (JSON in a std_msgs/String) on ``topic``; keep the publisher alive."""
-    from std_msgs.msg import String
-
-    publisher = node.create_publisher(String, topic, latched())
-    publisher.publish(String(data=task.to_json()))
-    return publisher

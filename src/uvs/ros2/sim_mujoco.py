@@ -1,6 +1,6 @@
 """The MuJoCo world behind ROS 2 (``uvs ros2 sim``): its arm, every joint active, behind the
 simulated ros2_control controllers; its camera on realsense2_camera's topics; the pick a user
-would make latched on :data:`~uvs.ros2.sim.TASK_TOPIC`.
+would make latched on :data:`~uvs.features.task_topic.TASK_TOPIC`.
 
 The world's controller is the physics underneath: the trajectory controller's points are its
 position set-points, every tick; it follows a velocity until the next command (its wam_node-like
@@ -15,7 +15,8 @@ from uvs.features.task import Task
 from uvs.robots import ActiveSubset
 from uvs.ros2.camera import NAMESPACE
 from uvs.ros2.controllers import Controllers
-from uvs.ros2.sim import SimControl, publish_task
+from uvs.ros2.sim import SimControl
+from uvs.ros2.task import publish_task
 from uvs.sim.mujoco.world import CAMERA_SETS, MujocoArm, MujocoWorld
 
 CAMERA = CAMERA_SETS[1][0]

@@ -101,7 +101,7 @@ class RunStatus:
         from std_msgs.msg import String
         from std_srvs.srv import SetBool, Trigger
 
-        from uvs.ros2.sim import latched
+        from uvs.ros2.task import latched
 
         self.node, self.stop, self._String = node, stop, String
         self._lock = threading.Lock()  # one publication or the close at a time
