@@ -213,7 +213,7 @@ def test_controller_holds_tracks_velocity_and_moves(name):
 
 @pytest.mark.parametrize("name", NEW_ARMS)
 def test_scenes_carry_over_with_targets_in_view_and_inside_the_limits(name):
-    from uvs.sim.scenes import ARMS, LIMIT_MARGIN, SCENES, scene
+    from uvs.sim.scenes import LIMIT_MARGIN, SCENES, scene
 
     r = robot(name)
     wam = SCENES["3dof-near"]
@@ -228,7 +228,7 @@ def test_scenes_carry_over_with_targets_in_view_and_inside_the_limits(name):
     )
     for k, i in enumerate(wam.active):
         wam_moved = wam_subset.marker_jacobian(wam.start_active())[:, k]
-        arm_moved = ARMS[name].signs[i] * arm_subset.marker_jacobian(arm.start_active())[:, k]
+        arm_moved = r.scenes.signs[i] * arm_subset.marker_jacobian(arm.start_active())[:, k]
         assert wam_moved @ arm_moved > 0.9 * np.linalg.norm(wam_moved) * np.linalg.norm(arm_moved)
     for j, (low, high) in zip(arm.active, arm.target_ranges, strict=True):
         assert r.lower[j] + LIMIT_MARGIN <= low < high <= r.upper[j] - LIMIT_MARGIN

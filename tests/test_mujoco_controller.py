@@ -3,6 +3,8 @@ moveTo, velocity. Joint vectors are written for 7 joints; the 4-DOF WAM takes th
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from conftest import require
@@ -59,7 +61,7 @@ class Rig:
 @pytest.mark.parametrize("frictionless", [False, True], ids=["friction", "frictionless"])
 @pytest.mark.parametrize("q0", [np.array(ROBOT.home), *OTHERS], ids=["home", "a", "b", "c"])
 def test_gravity_compensation_alone_holds_the_arm(q0, frictionless, robot):
-    dynamics = JointDynamics(frictionloss=(0.0,) * 7) if frictionless else None
+    dynamics = replace(robot.dynamics, frictionloss=(0.0,) * robot.dof) if frictionless else None
     rig = Rig(q0, dynamics, robot)
     rig.ctl.idle()
     start = rig.tool()
@@ -69,7 +71,7 @@ def test_gravity_compensation_alone_holds_the_arm(q0, frictionless, robot):
 
 @BOTH
 def test_without_gravity_compensation_the_arm_falls(robot):
-    rig = Rig(OTHERS[1], JointDynamics(frictionloss=(0.0,) * 7), robot)
+    rig = Rig(OTHERS[1], replace(robot.dynamics, frictionloss=(0.0,) * robot.dof), robot)
     rig.ctl.idle()
     rig.ctl.gravity = lambda q: np.zeros(robot.dof)
     start = rig.tool()

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from conftest import require
 
 from uvs.errors import ParameterError
 from uvs.robots import wam4, wam7
-from uvs.sim.mujoco.mjcf import JointDynamics, build_model
+from uvs.sim.mujoco.mjcf import build_model
 
 mujoco = require("mujoco")
 
@@ -63,7 +65,7 @@ def test_inertia_limits_and_torque_limits_come_from_the_description(robot):
         low, high = model.joint(name).range
         assert low == min(robot.lower[i], robot.home[i])
         assert high == max(robot.upper[i], robot.home[i])
-        peak = JointDynamics().peak_torque[i]
+        peak = robot.dynamics.peak_torque[i]
         np.testing.assert_allclose(model.actuator(name).ctrlrange, [-peak, peak])
         assert peak > robot.position_gains.torque_limits[i]
     assert model.opt.timestep == pytest.approx(0.002)
@@ -73,9 +75,9 @@ def test_bad_model_parameters():
     with pytest.raises(ParameterError, match="hand"):
         build_model(wam7(), hand="cube")
     with pytest.raises(ParameterError, match="damping"):
-        build_model(wam7(), dynamics=JointDynamics(damping=(0.1, -1.0, 0, 0, 0, 0, 0)))
+        build_model(wam7(), dynamics=replace(wam7().dynamics, damping=(0.1, -1.0, 0, 0, 0, 0, 0)))
     with pytest.raises(ParameterError, match="armature"):
-        build_model(wam7(), dynamics=JointDynamics(armature=(0.1,)))
+        build_model(wam7(), dynamics=replace(wam7().dynamics, armature=(0.1,)))
 
 
 def test_gl_backend_is_chosen_only_when_unset(monkeypatch):

@@ -1,14 +1,17 @@
-"""A robot as data (DH table, limits, home, inertia, gains) and a subset of its joints."""
+"""A robot as data (DH table, limits, home, inertia, gains, and the rest of its record:
+:mod:`uvs.robots.record`) and a subset of its joints."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from uvs.errors import ParameterError, finite_vector
 from uvs.geometry import DHChain, DHLink, dh_transform, homogeneous
+from uvs.robots.record import JointDynamics, Ros2Preset, SceneMapping
 
 
 @dataclass(frozen=True)
@@ -43,7 +46,8 @@ class PIDGains:
 
 @dataclass(frozen=True)
 class RobotDescription:
-    """Everything the library knows about a serial arm, as plain data."""
+    """Everything the library knows about a serial arm, as plain data: its record (one file
+    per arm in ``uvs.robots``; ``uvs.robots._template`` shows every field)."""
 
     name: str
     links: tuple[DHLink, ...]
@@ -57,6 +61,9 @@ class RobotDescription:
     velocity_gains: PIDGains | None = None
     joint_names: tuple[str, ...] = field(default=())
     mount: DHLink | None = None  # a fixed DH row between the base and joint 1 (Kinova's B row)
+    dynamics: JointDynamics | None = None  # the MuJoCo model's joint dynamics
+    scenes: SceneMapping | None = None  # how the servo scenes start on this arm
+    ros2: tuple[Ros2Preset, ...] = ()  # its ROS 2 drivers' names; the first is the default
 
     @property
     def dof(self) -> int:
@@ -65,6 +72,15 @@ class RobotDescription:
     @property
     def names(self) -> tuple[str, ...]:
         return self.joint_names or tuple(f"J{i + 1}" for i in range(self.dof))
+
+    def need(self, entry: str) -> Any:
+        """The record's ``entry``; a ParameterError naming the arm and the entry if it has none."""
+        value = getattr(self, entry)
+        if value is None or value == ():
+            raise ParameterError(
+                f"{self.name}.{entry}", value, f"the {self.name} record's {entry} (uvs.robots)"
+            )
+        return value
 
     def chain(self, base: np.ndarray | None = None) -> DHChain:
         """The kinematic chain, with the tool frame at ``tool_offset`` along the last z axis."""

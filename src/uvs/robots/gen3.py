@@ -6,7 +6,9 @@ continuous, bounded to one turn each way here), joint speeds (large actuators 1.
 small 1.22 rad/s) and actuator torques (large 39 N m, small 9 N m) from Kinova's "Gen3 Ultra
 lightweight robot User Guide" and its specifications. Centres of mass and inertia tensors are
 rod approximations here (Kinova's are given in its own actuator frames). Joint names are
-ros2_kortex's. Gains are simulation parameters chosen for the MuJoCo model (not Kinova's). The
+ros2_kortex's. Gains are simulation parameters chosen for the MuJoCo model (not Kinova's); its
+joint dynamics are *assumed* as the WAM's are, the peak torques Kinova's. The servo scenes run on
+the WAM-like joint order; Kinova's base frame looks down (joint 1 turns the other way). The
 tool frame is the bracelet's interface (no gripper).
 """
 
@@ -16,6 +18,7 @@ from math import pi, radians
 
 from uvs.geometry import DHLink
 from uvs.robots.description import PIDGains, RobotDescription, rod_inertia
+from uvs.robots.record import JointDynamics, Ros2Preset, SceneMapping
 
 _D = (
     -(0.1564 + 0.1284),
@@ -34,7 +37,6 @@ _LIMITED = {1: radians(128.9), 3: radians(147.8), 5: radians(120.3)}  # 0-based 
 _UPPER = tuple(_LIMITED.get(i, 2 * pi) for i in range(7))
 _MASSES = (1.377, 1.1636, 1.1636, 0.930, 0.678, 0.678, 0.364)
 _RADII = (0.055, 0.055, 0.055, 0.055, 0.045, 0.045, 0.045)
-PEAK_TORQUE = (39.0, 39.0, 39.0, 39.0, 9.0, 9.0, 9.0)  # N m
 
 
 def gen3() -> RobotDescription:
@@ -58,4 +60,17 @@ def gen3() -> RobotDescription:
         velocity_gains=PIDGains(kp=(30, 30, 20, 20, 5, 5, 3), ki=(0,) * 7, kd=(0,) * 7),
         joint_names=tuple(f"joint_{i}" for i in range(1, 8)),
         mount=DHLink(a=0.0, alpha=pi, d=0.0),
+        dynamics=JointDynamics(
+            armature=(0.15, 0.15, 0.15, 0.15, 0.03, 0.03, 0.03),
+            damping=(0.3, 0.3, 0.3, 0.3, 0.05, 0.05, 0.02),
+            frictionloss=(0.1, 0.1, 0.1, 0.1, 0.02, 0.02, 0.01),
+            peak_torque=(39.0, 39.0, 39.0, 39.0, 9.0, 9.0, 9.0),  # N m (Kinova's)
+        ),
+        scenes=SceneMapping(
+            (0.0, -0.19, 0.0, 1.98, 0.0, -0.40, 0.0), tuple(range(7)), (-1, 1, 1, 1, 1, 1, 1)
+        ),
+        ros2=(Ros2Preset("kortex", "joint_trajectory_controller"),),
     )
+
+
+RECORDS = {"gen3": gen3}  # the arms this file registers (uvs.robots.ROBOTS)

@@ -5,7 +5,10 @@ for calculations of kinematics and dynamics" (UR support article); joint ranges 
 speeds (+-180 deg/s on every joint) and joint torques (150 N m on the base, shoulder and
 elbow, 28 N m on the wrists) from the UR5e technical specifications. UR publishes no inertia
 tensors for the UR5e (negligible, it says): they are rod approximations here. Joint names are
-ur_robot_driver's. Gains are simulation parameters chosen for the MuJoCo model (not UR's).
+ur_robot_driver's. Gains are simulation parameters chosen for the MuJoCo model (not UR's); its
+joint dynamics are *assumed* as the WAM's are (rotor inertias and friction are not published),
+the peak torques UR's. The servo scenes map the WAM's joints 1, 2, 4 to the shoulder pan, lift
+and elbow; wrist 1 rolls in for joint 3.
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ from math import pi
 
 from uvs.geometry import DHLink
 from uvs.robots.description import PIDGains, RobotDescription, rod_inertia
+from uvs.robots.record import JointDynamics, Ros2Preset, SceneMapping
 
 _LINKS = (
     DHLink(a=0.0, alpha=pi / 2, d=0.1625),
@@ -41,7 +45,6 @@ NAMES = (
     "wrist_2_joint",
     "wrist_3_joint",
 )
-PEAK_TORQUE = (150.0, 150.0, 150.0, 28.0, 28.0, 28.0)  # N m (UR5e specifications)
 
 
 def ur5e() -> RobotDescription:
@@ -66,4 +69,17 @@ def ur5e() -> RobotDescription:
         ),
         velocity_gains=PIDGains(kp=(60, 60, 40, 8, 8, 3), ki=(0,) * 6, kd=(0,) * 6),
         joint_names=NAMES,
+        dynamics=JointDynamics(
+            armature=(0.4, 0.4, 0.2, 0.05, 0.05, 0.05),
+            damping=(0.5, 0.5, 0.3, 0.1, 0.1, 0.05),
+            frictionloss=(0.2, 0.2, 0.1, 0.05, 0.05, 0.02),
+            peak_torque=(150.0, 150.0, 150.0, 28.0, 28.0, 28.0),  # N m (UR5e specifications)
+        ),
+        scenes=SceneMapping(
+            (pi, -1.74, 1.84, -3.42, -1.78, 1.52), (0, 1, 3, 2, 4, 5, None), (1,) * 7
+        ),
+        ros2=(Ros2Preset("ur", "scaled_joint_trajectory_controller"),),
     )
+
+
+RECORDS = {"ur5e": ur5e}  # the arms this file registers (uvs.robots.ROBOTS)

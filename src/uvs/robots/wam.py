@@ -3,14 +3,27 @@ position gains from libbarrett's wam4.conf, which damps joints 3 and 4 more than
 
 Velocity limits are *assumed* (Barrett's URDF values); inertia tensors are diagonal (the published
 products of inertia are small).
+
+The MuJoCo joint dynamics are *assumed* (no public source gives them): ``armature`` is the
+rotor inertia reflected through the transmission (motor inertia times the squared transmission
+ratios of wam.md, ~1e-4 kg m^2 for the large motors); the wrist values are raised to 0.02 so
+that libbarrett's wrist velocity gains (kp = 3 behind a 10-30 rad/s low-pass) are stable.
+``damping`` and ``frictionloss`` are small enough for the P-only velocity loop to track within
+5 %. ``peak_torque`` is the controllers' output limits of the reference (libbarrett's
+``control_signal_limit``) plus the largest gravity torque.
+
+The servo scenes (``uvs.sim.scenes``) are written for these joints and start at
+:data:`SCENE_START`; over ROS 2 the simulated system names the joints ``wam_j1``...
 """
 
 from __future__ import annotations
 
-from math import pi
+from dataclasses import astuple
+from math import pi, radians
 
 from uvs.geometry import DHLink
 from uvs.robots.description import LinkInertia, PIDGains, RobotDescription
+from uvs.robots.record import WAM_JOINTS, JointDynamics, Ros2Preset
 
 _LINKS = (
     DHLink(a=0.0, alpha=-pi / 2, d=0.0),
@@ -49,6 +62,16 @@ _POSITION_GAINS_4DOF = PIDGains(
     torque_limits=(25, 20, 15, 15),
 )
 _VELOCITY_GAINS = PIDGains(kp=(42, 42, 18, 18, 3, 3, 3), ki=(0,) * 7, kd=(0, 0, 0, 0, 0, 0, 0.1))
+_DYNAMICS = JointDynamics(
+    armature=(0.18, 0.16, 0.06, 0.03, 0.02, 0.02, 0.002),
+    damping=(0.3, 0.3, 0.2, 0.2, 0.05, 0.05, 0.01),
+    frictionloss=(0.1, 0.1, 0.05, 0.05, 0.01, 0.01, 0.005),
+    peak_torque=(50.0, 50.0, 25.0, 25.0, 8.0, 8.0, 8.0),
+)
+_JOINTS = tuple(f"wam_j{i}" for i in range(1, 8))  # the simulated system's ROS 2 joint names
+
+# The seed's start: the first link about vertical, ~80 degrees between first and second link.
+SCENE_START = (0.0, 0.0, 0.0, radians(80.0), 0.0, 0.0, 0.0)
 
 
 def _first(gains: PIDGains, n: int) -> PIDGains:
@@ -67,6 +90,9 @@ def wam7() -> RobotDescription:
         inertia=_INERTIA,
         position_gains=_POSITION_GAINS,
         velocity_gains=_VELOCITY_GAINS,
+        dynamics=_DYNAMICS,
+        scenes=WAM_JOINTS,
+        ros2=(Ros2Preset("wam7", "joint_trajectory_controller", _JOINTS),),
     )
 
 
@@ -83,4 +109,10 @@ def wam4() -> RobotDescription:
         inertia=_INERTIA[:3] + (_OUTER_LINK_4DOF,),
         position_gains=_POSITION_GAINS_4DOF,
         velocity_gains=_first(_VELOCITY_GAINS, 4),
+        dynamics=JointDynamics(*(values[:4] for values in astuple(_DYNAMICS))),
+        scenes=WAM_JOINTS,  # its joints 1-4 are the 7-DOF's (a scene's start fits it)
+        ros2=(Ros2Preset("wam4", "joint_trajectory_controller", _JOINTS[:4]),),
     )
+
+
+RECORDS = {"wam7": wam7, "wam4": wam4}  # the arms this file registers (uvs.robots.ROBOTS)

@@ -1,5 +1,5 @@
 """Which ros2_control controllers, joints and topics a lab's driver runs: configuration, with
-presets.
+presets (each arm's record names its drivers' joints and trajectory controller: ``uvs.robots``).
 
 A preset names the arm's joints as its driver's ``joint_states`` does and the two controllers a
 run may command: a ``JointGroupVelocityController`` (``forward_command_controller`` with the
@@ -22,6 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 from uvs.errors import ParameterError, choice
+from uvs.robots import ROBOTS, RobotDescription, Ros2Preset, robot
 
 
 @dataclass(frozen=True)
@@ -71,26 +72,19 @@ def activation(active: str, inactive: str | None) -> str:
     return f"`ros2 control switch_controllers --activate {active}{off}`"
 
 
-def _numbered(prefix: str, n: int) -> tuple[str, ...]:
-    return tuple(f"{prefix}{i}" for i in range(1, n + 1))
+def _controllers(arm: RobotDescription, given: Ros2Preset) -> Controllers:
+    return Controllers(given.joints or arm.names, trajectory=given.trajectory)
 
 
-UR_JOINTS = (
-    "shoulder_pan_joint",
-    "shoulder_lift_joint",
-    "elbow_joint",
-    "wrist_1_joint",
-    "wrist_2_joint",
-    "wrist_3_joint",
-)
+# every arm record's presets by name (uvs.robots: each arm's ``ros2``)
 PRESETS = {
-    "ur": Controllers(UR_JOINTS, trajectory="scaled_joint_trajectory_controller"),
-    "fr3": Controllers(_numbered("fr3_joint", 7), trajectory="fr3_arm_controller"),
-    "panda": Controllers(_numbered("panda_joint", 7), trajectory="panda_arm_controller"),
-    "kortex": Controllers(_numbered("joint_", 7)),
-    "wam7": Controllers(_numbered("wam_j", 7)),  # the simulated system
-    "wam4": Controllers(_numbered("wam_j", 4)),
+    given.name: _controllers(arm, given) for arm in map(robot, ROBOTS) for given in arm.need("ros2")
 }
+
+
+def robot_preset(robot_name: str) -> str:
+    """The name of the default preset of the robot ``robot_name`` (the first of its record's)."""
+    return robot(robot_name).need("ros2")[0].name
 
 
 def preset(name: str, **overrides: object) -> Controllers:

@@ -1,13 +1,13 @@
 """Servo scenes as data: which WAM joints move, where they start, where the cameras are.
 
-The 2- and 3-DOF scenes are the seed's experiments (joints 2, 4 and joints 1, 2, 4; the 3-DOF
-start has the first link about vertical and ~80 degrees between first and second link); 4 and 7
-DOF add joints for the benchmark; ``3dof-near-occluded`` carries a pole across the camera's view
-mid-run (:class:`Occluder`). Targets are drawn in joint space inside ``target_ranges`` and
-projected, so every target is reachable. Every scene runs on the 7-DOF WAM (``robot_name``) or,
-when its active joints are among joints 1-4, on the 4-DOF one (``robot_name="wam4"``); on the
-UR5e, Panda and Gen3 (:func:`on_arm`) the arm's joints that play the WAM joints' parts move, from
-a start that puts the hand where the WAM's is (:data:`ARMS`).
+The 2- and 3-DOF scenes are the seed's experiments (joints 2, 4 and joints 1, 2, 4, from the WAM's
+``SCENE_START``); 4 and 7 DOF add joints for the benchmark; ``3dof-near-occluded`` carries a pole
+across the camera's view mid-run (:class:`Occluder`). Targets are drawn in joint space inside
+``target_ranges`` and projected, so every target is reachable. Every scene runs on the 7-DOF WAM
+(``robot_name``) or, when its active joints are among joints 1-4, on the 4-DOF one
+(``robot_name="wam4"``); on the UR5e, Panda and Gen3 (:func:`on_arm`) the arm's joints that play the
+WAM joints' parts move, from a start that puts the hand where the WAM's is (the arm's record's
+``scenes``).
 """
 
 from __future__ import annotations
@@ -20,14 +20,13 @@ import numpy as np
 from uvs.errors import ParameterError, choice
 from uvs.geometry import Intrinsics, OrthographicCamera, PinholeCamera, StereoRig
 from uvs.robots import ActiveSubset, RobotDescription, robot
+from uvs.robots.wam import SCENE_START
 
 # A RealSense-like colour stream: 640 x 480, fx ~ fy ~ 610.
 REALSENSE_640 = Intrinsics(fx=610.0, fy=610.0, cx=319.5, cy=239.5, width=640, height=480)
 
 # The perfect-3-D sensor's views: 1 px per mm over a 2 m square around the rig's target.
 PER_MM = Intrinsics(fx=1000.0, fy=1000.0, cx=999.5, cy=999.5, width=2000, height=2000)
-
-_ELBOW_80 = np.deg2rad(80.0)
 
 
 @dataclass(frozen=True)
@@ -136,21 +135,20 @@ class ServoScene:
         return rng.uniform(lows, highs)
 
 
-_START = (0.0, 0.0, 0.0, _ELBOW_80, 0.0, 0.0, 0.0)
 # With the upper arm vertical, joints 1 and 3 turn about the same axis: tilt it for 4 and 7 DOF.
-_START_TILTED = (0.0, 0.4, 0.0, _ELBOW_80, 0.0, 0.0, 0.0)
+_START_TILTED = (0.0, 0.4, *SCENE_START[2:])
 _Q1, _Q2, _Q3, _Q4 = (-0.6, 0.6), (-0.3, 0.7), (-0.5, 0.5), (0.7, 2.0)
 _WRIST = ((-0.6, 0.6), (-0.6, 0.6), (-0.8, 0.8))
 
 SCENES = {
-    "2dof": ServoScene("2dof", (1, 3), _START, (_Q2, _Q4)),
-    "3dof": ServoScene("3dof", (0, 1, 3), _START, (_Q1, _Q2, _Q4)),
+    "2dof": ServoScene("2dof", (1, 3), SCENE_START, (_Q2, _Q4)),
+    "3dof": ServoScene("3dof", (0, 1, 3), SCENE_START, (_Q1, _Q2, _Q4)),
     # The same reach with the cameras 1.5 m from the workspace centre (the far rig's ~2.2 m
     # shrinks the hand's 10 cm marker to 30 px): the real-vision experiments and the demo.
     "3dof-near": ServoScene(
         "3dof-near",
         (0, 1, 3),
-        _START,
+        SCENE_START,
         (_Q1, _Q2, _Q4),
         rig_center=(1.4, -1.2, 0.75),
         rig_target=(0.5, 0.0, 0.45),
@@ -158,7 +156,7 @@ SCENES = {
     "3dof-near-occluded": ServoScene(
         "3dof-near-occluded",
         (0, 1, 3),
-        _START,
+        SCENE_START,
         (_Q1, _Q2, _Q4),
         rig_center=(1.4, -1.2, 0.75),
         rig_target=(0.5, 0.0, 0.45),
@@ -169,49 +167,22 @@ SCENES = {
 }
 
 
-@dataclass(frozen=True)
-class ArmMapping:
-    """How the WAM scenes carry over to another arm: the arm's start that puts the hand where
-    the WAM's is at ``_START`` (solved numerically once), per WAM joint the arm joint playing its
-    part (None: none) and whether it turns the same way (+1) or the other (-1), and how much
-    higher the rig (the cameras and where they look) is."""
-
-    start: tuple[float, ...]
-    joints: tuple[int | None, ...]
-    signs: tuple[int, ...]
-    rig_lift: float = 0.12  # m: the cameras higher (these arms' targets reach higher)
-
-
-ARMS = {
-    # shoulder pan, lift and elbow for WAM joints 1, 2, 4; wrist 1 rolls in for joint 3
-    "ur5e": ArmMapping(
-        (np.pi, -1.74, 1.84, -3.42, -1.78, 1.52), (0, 1, 3, 2, 4, 5, None), (1,) * 7
-    ),
-    # WAM-like joint order; the Panda's elbow bends the other way
-    "panda": ArmMapping(
-        (0.0, -0.24, 0.0, -1.54, 0.0, 1.51, 0.0), tuple(range(7)), (1, 1, 1, -1, 1, 1, 1)
-    ),
-    # WAM-like joint order; Kinova's base frame looks down (joint 1 turns the other way)
-    "gen3": ArmMapping(
-        (0.0, -0.19, 0.0, 1.98, 0.0, -0.40, 0.0), tuple(range(7)), (-1, 1, 1, 1, 1, 1, 1)
-    ),
-}
-
-
 LIMIT_MARGIN = 0.25  # rad: targets this far inside the arms' limits (the servo's path too)
 
 
 def on_arm(base: ServoScene, robot_name: str) -> ServoScene:
     """The WAM scene ``base`` on ``robot_name``: the arm joints playing the active WAM joints'
-    parts, the WAM's start offsets and target ranges carried over (inside the arm's limits). The
-    WAMs' scenes are returned as they are."""
-    if robot_name not in ARMS:
+    parts, the WAM's start offsets and target ranges carried over (inside the arm's limits), as
+    its record's :class:`~uvs.robots.record.SceneMapping` says. The WAMs' scenes are returned
+    as they are."""
+    description = robot(robot_name)
+    arm = description.need("scenes")
+    if arm.native:
         return base
-    arm, description = ARMS[robot_name], robot(robot_name)
     start = np.array(arm.start)
     for i, j in enumerate(arm.joints):
         if j is not None:
-            start[j] += arm.signs[i] * (base.start[i] - _START[i])
+            start[j] += arm.signs[i] * (base.start[i] - SCENE_START[i])
     active, ranges = [], []
     for i, (low, high) in zip(base.active, base.target_ranges, strict=True):
         j = arm.joints[i]

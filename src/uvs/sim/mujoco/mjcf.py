@@ -1,4 +1,4 @@
-"""The MuJoCo model of a WAM in its scene, generated from the robot description.
+"""The MuJoCo model of an arm in its scene, generated from the arm's record (its description).
 
 The DH table is the single source of truth: body ``link{i}`` sits at DH frame ``i-1`` and turns
 about its z axis; the link's inertia (given in DH frame ``i``) and the visible capsules follow
@@ -14,75 +14,20 @@ from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import cv2
 import numpy as np
 
-from uvs.errors import ParameterError, choice
+from uvs.errors import choice
 from uvs.geometry import PinholeCamera, rot_x, rot_z
-from uvs.robots import RobotDescription
-from uvs.robots.gen3 import PEAK_TORQUE as GEN3_PEAK
-from uvs.robots.panda import PEAK_TORQUE as PANDA_PEAK
-from uvs.robots.ur5e import PEAK_TORQUE as UR5E_PEAK
+from uvs.robots import JointDynamics, RobotDescription
 from uvs.sim.mujoco import mujoco
 
 TIMESTEP = 0.002  # physics step = libbarrett's control period (500 Hz)
 HANDS = ("ball", "box")
 BALL_RADIUS = 0.033  # a tennis ball (m)
 BOX_SIZE = (0.05, 0.05, 0.05)  # half sizes (m) of the textured box
-
-
-@dataclass(frozen=True)
-class JointDynamics:
-    """Per-joint simulation parameters; *assumed* (no public source gives them).
-
-    ``armature`` is the rotor inertia reflected through the transmission (motor inertia times
-    the squared transmission ratios of wam.md, ~1e-4 kg m^2 for the large motors); the wrist
-    values are raised to 0.02 so that libbarrett's wrist velocity gains (kp = 3 behind a 10-30
-    rad/s low-pass) are stable. ``damping`` is viscous friction (N m s/rad), ``frictionloss``
-    Coulomb friction (N m), both small enough for the P-only velocity loop to track within 5 %.
-    ``peak_torque`` (N m) bounds what a joint's motors deliver: the controllers' output limits
-    of the reference (libbarrett's ``control_signal_limit``) plus the largest gravity torque.
-    """
-
-    armature: tuple[float, ...] = (0.18, 0.16, 0.06, 0.03, 0.02, 0.02, 0.002)
-    damping: tuple[float, ...] = (0.3, 0.3, 0.2, 0.2, 0.05, 0.05, 0.01)
-    frictionloss: tuple[float, ...] = (0.1, 0.1, 0.05, 0.05, 0.01, 0.01, 0.005)
-    peak_torque: tuple[float, ...] = (50.0, 50.0, 25.0, 25.0, 8.0, 8.0, 8.0)
-
-    def check(self, dof: int) -> None:
-        for name in ("armature", "damping", "frictionloss", "peak_torque"):
-            values = np.asarray(getattr(self, name), float)
-            if values.ndim != 1 or values.size < dof:
-                raise ParameterError(name, values, f"at least {dof} values")
-            if not np.all(np.isfinite(values) & (values >= 0)):
-                raise ParameterError(name, values, "finite numbers >= 0")
-
-
-# The other arms' simulation parameters, *assumed* as the WAM's are (rotor inertias and friction
-# are not published); ``peak_torque`` is the vendors' maximum joint torque (robots/ docstrings).
-ARM_DYNAMICS = {
-    "ur5e": JointDynamics(
-        armature=(0.4, 0.4, 0.2, 0.05, 0.05, 0.05),
-        damping=(0.5, 0.5, 0.3, 0.1, 0.1, 0.05),
-        frictionloss=(0.2, 0.2, 0.1, 0.05, 0.05, 0.02),
-        peak_torque=UR5E_PEAK,
-    ),
-    "panda": JointDynamics(
-        armature=(0.2, 0.2, 0.2, 0.2, 0.05, 0.05, 0.05),
-        damping=(0.3, 0.3, 0.3, 0.3, 0.05, 0.05, 0.02),
-        frictionloss=(0.1, 0.1, 0.1, 0.1, 0.02, 0.02, 0.01),
-        peak_torque=PANDA_PEAK,
-    ),
-    "gen3": JointDynamics(
-        armature=(0.15, 0.15, 0.15, 0.15, 0.03, 0.03, 0.03),
-        damping=(0.3, 0.3, 0.3, 0.3, 0.05, 0.05, 0.02),
-        frictionloss=(0.1, 0.1, 0.1, 0.1, 0.02, 0.02, 0.01),
-        peak_torque=GEN3_PEAK,
-    ),
-}
 
 
 def _fmt(values: Sequence[float] | np.ndarray) -> str:
@@ -386,9 +331,10 @@ def mjcf(
 ) -> str:
     """MJCF text of ``robot`` holding the ``hand`` object at ``marker`` (tool frame, its axes
     turned by ``hand_rotation``), with fixed ``cameras`` by name, (with ``props``) the table,
-    pipes and target marker, and an ``occluder`` pole (radius, half length) if given."""
+    pipes and target marker, and an ``occluder`` pole (radius, half length) if given; the
+    joints' ``dynamics`` are the robot record's unless given."""
     choice("hand", hand, HANDS)
-    dynamics = dynamics or ARM_DYNAMICS.get(robot.name, JointDynamics())
+    dynamics = dynamics or robot.need("dynamics")
     dynamics.check(robot.dof)
     marker = np.asarray(marker, float)
     cameras = dict(cameras or {})
