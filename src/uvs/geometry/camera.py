@@ -1,4 +1,5 @@
-"""Pinhole cameras (seed eqs. 3.1/3.2), orthographic cameras and stereo rigs.
+"""Pinhole cameras (seed eqs. 3.1/3.2), CCD cameras (a pinhole whose intrinsics come from its
+lens and sensor: seed 4.1), orthographic cameras and stereo rigs.
 
 Camera frame: x right, y down, z forward (optical axis). Pixels: u right, v down, float; the
 centre of the top-left pixel is (0, 0).
@@ -6,6 +7,7 @@ centre of the top-left pixel is (0, 0).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -71,7 +73,29 @@ class Intrinsics:
             cx, cy = (w - 1) / 2.0, (h - 1) / 2.0
         else:
             cx, cy = finite_vector("principal_point", principal_point, 2)
-        return cls(f / sx, f / sy, float(cx), float(cy), w, h)
+        return cls(float(f / sx), float(f / sy), float(cx), float(cy), w, h)
+
+    @classmethod
+    def from_sensor(
+        cls, focal_length: float, sensor_size: Sequence[float], pixel_pitch: Sequence[float]
+    ) -> Intrinsics:
+        """A CCD camera: a lens of ``focal_length`` on a sensor ``sensor_size`` (width, height)
+        whose pixels are ``pixel_pitch`` (sx, sy) apart, all in one unit (e.g. mm).
+
+        fx = f / sx and fy = f / sy; the image holds the whole pixels that fit on the sensor;
+        the principal point is its centre.
+        """
+        width, height = finite_vector("sensor_size", sensor_size, 2)
+        sx, sy = finite_vector("pixel_pitch", pixel_pitch, 2)
+        positive("sensor_size[0]", width)
+        positive("sensor_size[1]", height)
+        positive("pixel_pitch[0]", sx)
+        positive("pixel_pitch[1]", sy)
+        # a sensor an exact number of pixels wide stays so despite rounding (4.8 / 0.0075)
+        size = [math.floor(side / pitch + 1e-6) for side, pitch in ((width, sx), (height, sy))]
+        if min(size) < 1:
+            raise ParameterError("pixel_pitch", pixel_pitch, "pixels smaller than the sensor")
+        return cls.from_ccd(focal_length, (sx, sy), size)
 
     @classmethod
     def from_focal(cls, f: float, width: int, height: int) -> Intrinsics:
@@ -260,19 +284,24 @@ class StereoRig:
         center: Sequence[float] | np.ndarray,
         target: Sequence[float] | np.ndarray,
         baseline: float,
-        intrinsics: Intrinsics,
+        intrinsics: Intrinsics | Sequence[Intrinsics],
         up: Sequence[float] | np.ndarray = (0.0, 0.0, 1.0),
     ) -> StereoRig:
         """Left and right cameras at ``center -/+ baseline/2`` along the image-right axis of a
-        camera at ``center`` looking at ``target``; both cameras look at ``target``."""
+        camera at ``center`` looking at ``target``; both cameras look at ``target``.
+        ``intrinsics``: both cameras', or the left's and the right's (e.g. a pinhole and a
+        CCD camera, seed 4.1)."""
         center = finite_vector("center", center, 3)
         baseline = positive("baseline", baseline)
-        right = PinholeCamera.look_at(center, target, intrinsics, up).R[0]
+        pair = [intrinsics] * 2 if isinstance(intrinsics, Intrinsics) else list(intrinsics)
+        if len(pair) != 2:
+            raise ParameterError("intrinsics", intrinsics, "one Intrinsics, or two (left, right)")
+        right = PinholeCamera.look_at(center, target, pair[0], up).R[0]
         offset = 0.5 * baseline * right
         return cls(
             [
-                PinholeCamera.look_at(center - offset, target, intrinsics, up),
-                PinholeCamera.look_at(center + offset, target, intrinsics, up),
+                PinholeCamera.look_at(center + side * offset, target, camera, up)
+                for side, camera in zip((-1.0, 1.0), pair, strict=True)
             ]
         )
 

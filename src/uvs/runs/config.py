@@ -15,7 +15,7 @@ import dataclasses
 import tomllib
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
@@ -23,10 +23,11 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 from uvs.control.jacobian import JacobianConfig
 from uvs.control.servo import ServoConfig
 from uvs.errors import ConfigError, ParameterError, validated
+from uvs.geometry.camera import Intrinsics
 from uvs.robots import ROBOTS, robot
 from uvs.runs import examples
 from uvs.safety.config import SafetyConfig
-from uvs.sim.scenes import SCENES, ServoScene, scene
+from uvs.sim.scenes import REALSENSE_640, SCENES, ServoScene, scene
 from uvs.tracking import DEFAULT_TRACKER, TRACKERS
 
 WORLDS = ("mujoco", "geometric", "ros", "ros2")
@@ -61,16 +62,57 @@ class ArmConfig(_Strict):
         return joints
 
 
+_Mm = Annotated[float, Field(gt=0, le=100)]
+
+
+class CcdConfig(_Strict):
+    """A CCD camera (seed 4.1) by its lens and sensor, in mm: fx = f / pitch across, fy = f /
+    pitch down, as many pixels as fit on the sensor. The default: a 1/3-inch sensor, 640 x 450
+    pixels of 7.5 x 8 um (not square, as CCIR CCDs), a 4.8 mm lens."""
+
+    focal_mm: float = Field(4.8, gt=0, le=1000, description="lens focal length (mm)")
+    sensor_mm: tuple[_Mm, _Mm] = Field((4.8, 3.6), description="sensor width, height (mm)")
+    pixel_mm: tuple[_Mm, _Mm] = Field((0.0075, 0.008), description="pixel pitch x, y (mm)")
+
+    @model_validator(mode="after")
+    def _image(self) -> CcdConfig:
+        size = self.intrinsics()
+        if min(size.width, size.height) < 16 or max(size.width, size.height) > 8192:
+            raise ParameterError(
+                "cameras.ccd", self.model_dump(), "16 to 8192 pixels a side (sensor / pitch)"
+            )
+        return self
+
+    def intrinsics(self) -> Intrinsics:
+        return Intrinsics.from_sensor(self.focal_mm, self.sensor_mm, self.pixel_mm)
+
+
+CAMERA_MODELS = ("pinhole", "ccd", "pinhole+ccd", "perfect-3d")
+
+
 class CameraConfig(_Strict):
     count: Literal[1, 2] | None = Field(
         None, description="1 camera, or 2 side by side; default: 1 (2 on the geometric world)"
     )
     depth: bool | None = Field(None, description="depth features; default: with one camera")
-    model: Literal["pinhole", "perfect-3d"] = Field(
+    model: Literal[CAMERA_MODELS] = Field(  # type: ignore[valid-type]
         "pinhole",
-        description="perfect-3d: the tool's exact 3-D coordinates, 1 px = 1 mm (the seed's "
+        description="pinhole (RealSense-like); ccd: every camera the CCD of cameras.ccd; "
+        "pinhole+ccd: the seed's pair, the left pinhole and the right CCD (geometric world, "
+        "two cameras); perfect-3d: the tool's exact 3-D coordinates, 1 px = 1 mm (the seed's "
         "baseline; geometric world, two views, no depth)",
     )
+    ccd: CcdConfig | None = Field(
+        None, description="the CCD camera of model ccd or pinhole+ccd; default: CcdConfig's"
+    )
+
+    def intrinsics(self, count: int) -> list[Intrinsics] | None:
+        """The ``count`` cameras' intrinsics, left first, for a ccd model (None: the scene's)."""
+        if "ccd" not in self.model:
+            return None
+        ccd = (self.ccd or CcdConfig()).intrinsics()
+        return [REALSENSE_640, ccd] if self.model == "pinhole+ccd" else [ccd] * count
+
     pixel_noise: float = Field(0.5, ge=0, le=20, description="privileged/geometric source (px)")
     depth_noise: float = Field(0.001, ge=0, le=0.1, description="geometric depth noise (m)")
     latency: float = Field(0.0, ge=0, le=1, description="geometric sensor latency (s)")
@@ -280,6 +322,7 @@ class RunConfig(_Strict):
             raise ParameterError(
                 "cameras.model", "perfect-3d", "the geometric world's two views, without depth"
             )
+        self._ccd_consistent()
         if self.gui and self.world == "geometric":
             raise ParameterError("gui", True, "images: the mujoco or ros world")
         joints, dof = self.ros2.joints, robot(self.arm.robot).dof
@@ -290,6 +333,19 @@ class RunConfig(_Strict):
         if self.world in ("ros", "ros2"):
             self._ros_consistent()
         return self
+
+    def _ccd_consistent(self) -> None:
+        model = self.cameras.model
+        if "ccd" in model and self.world != "geometric":
+            raise ParameterError(
+                "cameras.model", model, "pinhole with a rendered or real camera (ccd: geometric)"
+            )
+        if model == "pinhole+ccd" and self.camera_count != 2:
+            raise ParameterError("cameras.count", self.camera_count, "2 with pinhole+ccd")
+        if self.cameras.ccd is not None and "ccd" not in model:
+            raise ParameterError(
+                "cameras.ccd", self.cameras.ccd.model_dump(), "none unless cameras.model has ccd"
+            )
 
     def _ros_consistent(self) -> None:
         if self.camera_count != 1:
