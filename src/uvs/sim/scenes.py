@@ -13,6 +13,7 @@ WAM joints' parts move, from a start that puts the hand where the WAM's is (the 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -94,14 +95,18 @@ class ServoScene:
     def start_active(self) -> np.ndarray:
         return np.asarray(self.start)[list(self.active)]
 
-    def cameras(self, n: int, intrinsics: Intrinsics = REALSENSE_640) -> list[PinholeCamera]:
-        """One camera at the rig centre, or two side by side (seed 4.1)."""
-        if n == 1:
-            return [PinholeCamera.look_at(self.rig_center, self.rig_target, intrinsics)]
+    def cameras(
+        self, n: int, intrinsics: Intrinsics | Sequence[Intrinsics] = REALSENSE_640
+    ) -> list[PinholeCamera]:
+        """One camera at the rig centre, or two side by side (seed 4.1); ``intrinsics``: one
+        for all, or each camera's, left first (the seed's pinhole + CCD pair)."""
         choice("cameras", str(n), ("1", "2"))
-        return StereoRig.side_by_side(
-            self.rig_center, self.rig_target, self.baseline, intrinsics
-        ).cameras
+        own = [intrinsics] * n if isinstance(intrinsics, Intrinsics) else list(intrinsics)
+        if len(own) != n:
+            raise ParameterError("intrinsics", intrinsics, f"one Intrinsics, or {n}")
+        if n == 1:
+            return [PinholeCamera.look_at(self.rig_center, self.rig_target, own[0])]
+        return StereoRig.side_by_side(self.rig_center, self.rig_target, self.baseline, own).cameras
 
     def perfect_3d_views(self, distance: float = 2.0) -> list[OrthographicCamera]:
         """The seed's perfect 3-D coordinates as two orthographic views of :data:`PER_MM`,
