@@ -38,11 +38,11 @@ class JointDynamics:
 class SceneMapping:
     """How the servo scenes, written for the 7-DOF WAM's joints, run on this arm.
 
-    ``start`` is the arm's configuration that puts the hand where the WAM's is at the scenes'
-    start (``uvs.robots.wam.SCENE_START``), ``joints`` per WAM joint the arm joint playing its
-    part (None: none) and ``signs`` whether it turns the same way (+1) or the other (-1);
-    ``rig_lift`` (m) raises the cameras and where they look. :data:`WAM_JOINTS` (no start, no
-    joints) says the arm's joints are the WAM's own: the scenes run as they are written.
+    ``start`` is the arm's configuration that puts the hand where the WAM's is at the scenes' start
+    (``uvs.robots.wam.SCENE_START``; solved numerically once), ``joints`` per WAM joint the arm
+    joint playing its part (None: none) and ``signs`` whether it turns the same way (+1) or the
+    other (-1); ``rig_lift`` (m) raises the cameras and where they look. :data:`WAM_JOINTS` (no
+    start, no joints) says the arm's joints are the WAM's own: the scenes run as they are written.
     """
 
     start: tuple[float, ...]
