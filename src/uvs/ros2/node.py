@@ -32,7 +32,7 @@ from uvs.interface.overlay_frames import FRAME_ID, OVERLAY_TOPIC, OverlayFrames
 from uvs.robots import robot
 from uvs.ros2.arm import Ros2Arm
 from uvs.ros2.camera import NAMESPACE, Ros2Camera, image_message
-from uvs.ros2.controllers import PRESETS, Controllers
+from uvs.ros2.controllers import PRESETS, Controllers, robot_preset
 from uvs.ros2.env import Graph
 from uvs.ros2.status import PausableStop, RunStatus
 from uvs.ros2.task import wait_for_task
@@ -41,8 +41,6 @@ from uvs.tracking import make_tracker
 log = logging.getLogger(__name__)
 
 NODE_NAME = "uvs_servo"
-# the preset a robot's name selects
-ROBOT_PRESETS = {"ur5e": "ur", "panda": "panda", "gen3": "kortex", "wam7": "wam7", "wam4": "wam4"}
 
 
 class NodeLog(logging.Handler):
@@ -124,7 +122,7 @@ class Ros2Settings:
 
     robot_name: str = "wam7"
     joints: tuple[int, ...] = (0, 1, 3)  # 0-based
-    preset: str | None = None  # None: the robot's (ROBOT_PRESETS)
+    preset: str | None = None  # None: the robot's (its record's first)
     overrides: dict = field(default_factory=dict)  # Controllers fields replacing the preset's
     interface: str = "trajectory"  # the one controller driven: "trajectory" or "velocity"
     reach: float = REACH  # px per frame the tracker follows: the moves' pace (uvs.features.pace)
@@ -147,9 +145,7 @@ class Ros2Settings:
             given["joints"] = tuple(given["joints"])
         if "position" in given and "trajectory" not in given:
             given["trajectory"] = None
-        return dataclasses.replace(
-            PRESETS[self.preset or ROBOT_PRESETS.get(self.robot_name, "wam7")], **given
-        )
+        return dataclasses.replace(PRESETS[self.preset or robot_preset(self.robot_name)], **given)
 
 
 @dataclass
