@@ -90,7 +90,7 @@ class Truth:
 
         from uvs.robots import ActiveSubset
         from uvs.ros2.camera import COLOR_INFO, NAMESPACE, seconds
-        from uvs.ros2.node import Ros2Settings
+        from uvs.ros2.node import lab_controllers
         from uvs.runs.build import auto_task, demo_world
         from uvs.sim.geometric import PointSensor
 
@@ -105,7 +105,7 @@ class Truth:
             depth=world.layout.has_depth,
         )
         self._goal, self._layout = task.goal, world.layout
-        self._names = list(Ros2Settings(robot).controllers().joint_names)
+        self._names = list(lab_controllers(robot, None, {}).joint_names)
         self._seconds = seconds
         self.states: list[tuple[float, np.ndarray, float]] = []
         self.frames: list[float] = []

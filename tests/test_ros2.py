@@ -569,9 +569,9 @@ def test_a_uvs_session_on_sim_time_measures_on_the_simulations_clock(graph: Grap
     from uvs.clock import FollowedClock
     from uvs.ros2.node import connect
     from uvs.ros2.sim_mujoco import MujocoSystem
+    from uvs.runs.build import demo_world
     from uvs.runs.config import RunConfig
     from uvs.runs.worlds.ros2 import settings
-    from uvs.runs.build import demo_world
 
     world, task = demo_world(0)
     system = MujocoSystem(

@@ -32,8 +32,8 @@ from uvs.errors import ConfigError, ParameterError, validated
 from uvs.ros2 import env, params
 from uvs.ros2.env import Graph, private_domain
 from uvs.ros2.status import PausableStop, RunStatus
-from uvs.runs.worlds.ros2 import settings as ros2_settings
 from uvs.runs.config import RunConfig, load_config
+from uvs.runs.worlds.ros2 import settings as ros2_settings
 
 ROOT = Path(__file__).parents[1]
 PACKAGE = ROOT / "ros2" / "uvs_ros2"

@@ -302,11 +302,11 @@ def test_tasks_and_addresses_are_checked() -> None:
 def test_settle_time_is_the_node_trapezoid() -> None:
     """The client's move time equals the simulated node's trapezoid (libbarrett's moveTo)."""
     from uvs.ros.wam_client import MOVE_ACCEL, MOVE_SPEED, SETTLE_CAP, move_time, settle_timeout
-    from uvs.sim.geometric import _Trapezoid
+    from uvs.sim.base import Trapezoid
 
     for distance in (0.0, 0.1, 0.5, 2.0):
         goal = np.array([distance, 0.0])
-        trapezoid = _Trapezoid(np.zeros(2), goal, MOVE_SPEED, MOVE_ACCEL)
+        trapezoid = Trapezoid(np.zeros(2), goal, MOVE_SPEED, MOVE_ACCEL)
         assert move_time(distance) == pytest.approx(trapezoid.duration)
         assert settle_timeout(distance) > move_time(distance)
     assert settle_timeout(1000.0) == SETTLE_CAP

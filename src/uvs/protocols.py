@@ -6,11 +6,13 @@ order of ``Arm.active_joints``; the other joints stay locked where the backend h
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from uvs.clock import PHYSICS
 from uvs.geometry.camera import Intrinsics
 
 
@@ -33,6 +35,19 @@ class Clock(Protocol):
     def now(self) -> float: ...
 
     def sleep(self, seconds: float) -> None: ...
+
+
+@runtime_checkable
+class TickingClock(Clock, Protocol):
+    """Simulated time (:class:`uvs.clock.SimClock`): it moves only by ``tick``, which calls every
+    subscribed ``step(period)`` once, stage by stage (``uvs.clock``'s PHYSICS, SENSING,
+    OBSERVING); ``sleep`` ticks."""
+
+    period: float
+
+    def tick(self) -> None: ...
+
+    def subscribe(self, step: Callable[[float], None], stage: int = PHYSICS) -> None: ...
 
 
 @runtime_checkable
@@ -161,3 +176,46 @@ class Tracker(Protocol):
         re-detected, or ground truth), keeping the template taken by ``initialize``: the next
         ``update`` starts there; nothing new is learned about the target's appearance."""
         ...
+
+
+@runtime_checkable
+class Layout(Protocol):
+    """How the feature vector is stacked (:class:`uvs.features.layout.FeatureLayout`): what the
+    loop needs of it."""
+
+    size: int
+    has_depth: bool
+
+    def image_error(self, e: np.ndarray) -> float: ...
+
+    def depth_error(self, e: np.ndarray) -> float | None: ...
+
+    def check_target(self, target: np.ndarray, name: str = "target") -> np.ndarray: ...
+
+
+@runtime_checkable
+class TrackedFrames(Protocol):
+    """Frames as they are tracked (:class:`uvs.features.tracked.TrackedFeatures`): each listener
+    gets ``(camera, frame, state)``; ``latest`` is camera's newest pair (None before any)."""
+
+    def subscribe(self, listener: Callable[[int, Frame, TrackState], None]) -> None: ...
+
+    def latest(self, camera: int = 0) -> tuple[Frame, TrackState] | None: ...
+
+
+@runtime_checkable
+class Session(Protocol):
+    """What a built world hands the loop (``uvs.runs.worlds``): the arm to drive (the loop wraps
+    it in :class:`uvs.safety.SafeArm`), the source of ``y`` and its layout, the goal (``target``:
+    a tracked target the goal follows, or None), the clock the loop waits on, the tracked frames
+    (None without images), and ``close``, which releases all of it."""
+
+    arm: ArmDriver
+    source: FeatureSource
+    layout: Layout
+    goal: np.ndarray
+    target: FeatureSource | None
+    clock: Clock
+    tracked: TrackedFrames | None
+
+    def close(self) -> None: ...

@@ -193,11 +193,11 @@ def run_sim(args: argparse.Namespace) -> int:
     import logging
 
     from uvs.ros2.env import Graph
-    from uvs.ros2.node import Ros2Settings
+    from uvs.ros2.node import lab_controllers
     from uvs.ros2.sim_mujoco import MujocoSystem
     from uvs.runs.build import demo_world
 
-    controllers = Ros2Settings(args.robot, preset=args.preset).controllers()
+    controllers = lab_controllers(args.robot, args.preset, {})
     interrupt_on_signals()
     logging.getLogger("uvs.sim.pacing").setLevel(logging.INFO)  # the real-time factor
     world, task = demo_world(args.seed, args.robot)

@@ -20,9 +20,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from uvs.errors import Fault
+from uvs.features.layout import FeatureLayout
 from uvs.features.task import Task
+from uvs.features.tracked import TrackedFeatures
 from uvs.interface.gui_run import GuiRun, pick_task
-from uvs.protocols import FeatureLost
+from uvs.protocols import Clock, FeatureLost
 from uvs.robots import robot
 from uvs.ros.camera_topics import RosCamera
 from uvs.ros.env import check_master, init_node
@@ -41,19 +43,20 @@ STOPS = (Fault, FeatureLost)
 
 @dataclass(frozen=True)
 class UvsSettings:
-    """Where the robot and camera are and what to track (from the run configuration)."""
+    """Where the robot and camera are and what to track: a view of the run configuration
+    (``uvs.runs.worlds.ros.settings``), every field given."""
 
-    robot_name: str = "wam7"
-    joints: tuple[int, ...] = (0, 1, 3)  # 0-based
-    wam_namespace: str = "/wam"
-    camera_namespace: str = "/camera"
-    tracker: str = "esm"
-    redetect: bool | None = None  # None: the tracker's default
-    depth: bool = True
-    task: Task | None = None  # None: the simulated system's pick (uvs.ros.task.TASK_TOPIC)
-    gui: bool = False  # pick the task in the task GUI, which then shows the run (task unused)
-    stale_after: float = 0.5  # s
-    connect_timeout: float = 20.0  # s
+    robot_name: str
+    joints: tuple[int, ...]  # 0-based
+    wam_namespace: str
+    camera_namespace: str
+    tracker: str
+    redetect: bool | None  # None: the tracker's default
+    depth: bool
+    task: Task | None  # None: the simulated system's pick (uvs.ros.task.TASK_TOPIC)
+    gui: bool  # pick the task in the task GUI, which then shows the run (task unused)
+    stale_after: float  # s
+    connect_timeout: float  # s
 
 
 @dataclass
@@ -67,6 +70,23 @@ class UvsSession:
     goal: np.ndarray
     view: GuiRun | None = None
     target: LiveFeatures | None = None  # a tracked target region: the goal follows it
+
+    # the rest of a Session (uvs.protocols)
+    @property
+    def source(self) -> LiveFeatures:
+        return self.features
+
+    @property
+    def layout(self) -> FeatureLayout:
+        return self.features.layout
+
+    @property
+    def clock(self) -> Clock:
+        return self.arm.clock
+
+    @property
+    def tracked(self) -> TrackedFeatures:
+        return self.features.tracked
 
     def close(self) -> None:
         if self.view is not None:

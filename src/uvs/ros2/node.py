@@ -17,22 +17,25 @@ from __future__ import annotations
 import dataclasses
 import logging
 import threading
-from collections.abc import Callable
-from dataclasses import dataclass, field
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from pydantic import BaseModel
 
 from uvs.features.layout import FeatureLayout
 from uvs.features.live import LiveFeatures
-from uvs.features.pace import REACH, Governor, PacedArm
+from uvs.features.pace import Governor, PacedArm
 from uvs.features.task import Task
+from uvs.features.tracked import TrackedFeatures
 from uvs.interface.gui_run import GuiRun, pick_task
 from uvs.interface.overlay_frames import FRAME_ID, OVERLAY_TOPIC, OverlayFrames
+from uvs.protocols import Clock
 from uvs.robots import robot
 from uvs.ros2.arm import Ros2Arm
-from uvs.ros2.camera import NAMESPACE, Ros2Camera, image_message
-from uvs.ros2.controllers import PRESETS, Controllers, robot_preset
+from uvs.ros2.camera import Ros2Camera, image_message
+from uvs.ros2.controllers import PRESETS, Controllers
 from uvs.ros2.env import Graph
 from uvs.ros2.status import PausableStop, RunStatus
 from uvs.ros2.task import wait_for_task
@@ -41,6 +44,8 @@ from uvs.tracking import make_tracker
 log = logging.getLogger(__name__)
 
 NODE_NAME = "uvs_servo"
+# the preset a robot's name selects
+ROBOT_PRESETS = {"ur5e": "ur", "panda": "panda", "gen3": "kortex", "wam7": "wam7", "wam4": "wam4"}
 
 
 class NodeLog(logging.Handler):
@@ -115,37 +120,47 @@ def ros2_overlay(
     return OverlayFrames(layout, publish, goal, close)
 
 
+def lab_controllers(
+    robot_name: str, preset: str | None, overrides: Mapping[str, Any]
+) -> Controllers:
+    """The controllers of ``preset`` (None: the robot's, :data:`ROBOT_PRESETS`) with the names
+    ``overrides`` gives (None: the preset's); a forward position controller given instead of the
+    preset's trajectory controller replaces it."""
+    given = {k: v for k, v in overrides.items() if v is not None}
+    if "joints" in given:
+        given["joints"] = tuple(given["joints"])
+    if "position" in given and "trajectory" not in given:
+        given["trajectory"] = None
+    return dataclasses.replace(PRESETS[preset or ROBOT_PRESETS.get(robot_name, "wam7")], **given)
+
+
 @dataclass(frozen=True)
 class Ros2Settings:
-    """Where the arm and camera are, what to track and which controller to drive (from the run
-    configuration)."""
+    """Where the arm and camera are, what to track and which controller to drive: a view of the
+    run configuration (``uvs.runs.worlds.ros2.settings``), every field given."""
 
-    robot_name: str = "wam7"
-    joints: tuple[int, ...] = (0, 1, 3)  # 0-based
-    preset: str | None = None  # None: the robot's (its record's first)
-    overrides: dict = field(default_factory=dict)  # Controllers fields replacing the preset's
-    interface: str = "trajectory"  # the one controller driven: "trajectory" or "velocity"
-    reach: float = REACH  # px per frame the tracker follows: the moves' pace (uvs.features.pace)
-    camera_namespace: str = NAMESPACE
-    tracker: str = "esm"
-    redetect: bool | None = None  # None: the tracker's default
-    depth: bool = True
-    task: Task | None = None  # None: the simulated system's pick
-    gui: bool = False  # pick the task in the task window, which then shows the run
-    stale_after: float = 0.5  # s
-    connect_timeout: float = 20.0  # s
-    ros_args: tuple[str, ...] = ()  # what follows --ros-args (remappings, params files)
-    config: Any = None  # the run configuration, declared as the node's parameters
+    robot_name: str
+    joints: tuple[int, ...]  # 0-based
+    preset: str | None  # None: the robot's (ROBOT_PRESETS)
+    overrides: Mapping[str, Any]  # Controllers fields replacing the preset's (None: the preset's)
+    interface: str  # the one controller driven: "trajectory" or "velocity"
+    reach: float  # px per frame the tracker follows: the moves' pace (uvs.features.pace)
+    camera_namespace: str
+    tracker: str
+    redetect: bool | None  # None: the tracker's default
+    depth: bool
+    task: Task | None  # None: the simulated system's pick
+    gui: bool  # pick the task in the task window, which then shows the run
+    stale_after: float  # s
+    connect_timeout: float  # s
+    domain: int | None  # ROS_DOMAIN_ID (None: the environment's)
+    use_sim_time: bool  # the node on ROS time from /clock
+    ros_args: tuple[str, ...]  # what follows --ros-args (remappings, params files)
+    config: BaseModel  # the run configuration, declared as the node's parameters
 
     def controllers(self) -> Controllers:
-        """The preset's controllers with the given names; a forward position controller given
-        instead of the preset's trajectory controller replaces it."""
-        given = {k: v for k, v in self.overrides.items() if v is not None}
-        if "joints" in given:
-            given["joints"] = tuple(given["joints"])
-        if "position" in given and "trajectory" not in given:
-            given["trajectory"] = None
-        return dataclasses.replace(PRESETS[self.preset or robot_preset(self.robot_name)], **given)
+        """The controllers the lab's names select (:func:`lab_controllers`)."""
+        return lab_controllers(self.robot_name, self.preset, self.overrides)
 
 
 @dataclass
@@ -164,6 +179,23 @@ class Ros2Session:
     view: GuiRun | None = None
     target: LiveFeatures | None = None
 
+    # the rest of a Session (uvs.protocols)
+    @property
+    def source(self) -> LiveFeatures:
+        return self.features
+
+    @property
+    def layout(self) -> FeatureLayout:
+        return self.features.layout
+
+    @property
+    def clock(self) -> Clock:
+        return self.arm.clock
+
+    @property
+    def tracked(self) -> TrackedFeatures:
+        return self.features.tracked
+
     @property
     def stop(self) -> PausableStop:
         return self.status.stop
@@ -181,28 +213,25 @@ class Ros2Session:
         self.graph.close()
 
 
-def connect(
-    settings: Ros2Settings, domain: int | None = None, use_sim_time: bool = False
-) -> Ros2Session:
-    """Join the user's graph (their DDS settings, else loopback; ``domain``; on ``/clock``'s
-    time with ``use_sim_time``), reach the arm and camera, pick or wait for the task, start the
-    tracker.
+def connect(settings: Ros2Settings) -> Ros2Session:
+    """Join the user's graph (their DDS settings, else loopback; the settings' domain; on
+    ``/clock``'s time with ``use_sim_time``), reach the arm and camera, pick or wait for the
+    task, start the tracker.
 
     Raises a :class:`~uvs.errors.Fault` when something does not answer in time.
     """
     s = settings
     controllers = s.controllers()
     make_tracker(s.tracker, redetect=s.redetect)  # an unknown name fails before joining
-    graph = Graph(domain, use_sim_time, private=False, args=s.ros_args)
+    graph = Graph(s.domain, s.use_sim_time, private=False, args=s.ros_args)
     closers, gui = [graph.close], None
     try:
         node = graph.node(NODE_NAME)
         unlog = log_to_node(node)
         closers.append(unlog)
-        if s.config is not None:
-            from uvs.ros2.params import declare
+        from uvs.ros2.params import declare
 
-            declare(node, s.config)
+        declare(node, s.config)
         arm = Ros2Arm(
             graph.node("uvs_arm"),
             robot(s.robot_name),

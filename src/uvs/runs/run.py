@@ -4,18 +4,21 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from uvs.clock import OBSERVING
 from uvs.control.records import Observer, Outcome, ServoResult
 from uvs.control.servo import Servo
-from uvs.control.stop import StopSignal
+from uvs.control.stop import RunSignal
 from uvs.features.layout import FeatureLayout
-from uvs.features.tracked import TrackedFeatures
-from uvs.protocols import Arm, Clock, FeatureSource
+from uvs.protocols import ArmDriver, Clock, FeatureSource, Session, TickingClock, TrackedFrames
 from uvs.runs.config import RunConfig
+from uvs.sim.base import SimWorld
+
+if TYPE_CHECKING:
+    from uvs.interface.gui import TaskGUI
 
 Errors = Callable[[], tuple[float, float | None]]
 
@@ -46,23 +49,42 @@ class RunResult:
 
 @dataclass
 class Run:
-    """A built run, ready to :meth:`execute`; :meth:`close` releases its world and streams."""
+    """A built run (a :class:`~uvs.protocols.Session` with its configuration), ready to
+    :meth:`execute`; :meth:`close` releases its world and streams."""
 
     config: RunConfig
-    arm: Arm
+    arm: ArmDriver  # the loop wraps it in SafeArm
     source: FeatureSource
     layout: FeatureLayout
     goal: np.ndarray
     clock: Clock
     description: str
     target: FeatureSource | None = None  # a tracked target: the goal follows it
-    tracked: TrackedFeatures | None = None  # frames and track states (the run video)
-    world: Any = None  # the simulated world, when there is one
+    tracked: TrackedFrames | None = None  # frames and track states (the run video)
+    world: SimWorld | None = None  # the simulated world, when there is one
     truth: Errors | None = None  # true errors of the tracked point (simulation, automatic pick)
-    gui: Any = None  # the task window (it shows the run)
+    gui: TaskGUI | None = None  # the task window (it shows the run)
     observers: list[Observer] = field(default_factory=list)
-    stop: StopSignal = field(default_factory=StopSignal)
+    stop: RunSignal = field(default_factory=RunSignal)
     closers: list[Callable[[], None]] = field(default_factory=list)
+
+    @classmethod
+    def of(cls, config: RunConfig, session: Session, description: str, **extra: Any) -> Run:
+        """The run of a connected ``session`` (the ROS nodes'), closed with it; ``extra``: the
+        other fields."""
+        return cls(
+            config,
+            session.arm,
+            session.source,
+            session.layout,
+            session.goal,
+            session.clock,
+            description,
+            target=session.target,
+            tracked=session.tracked,
+            closers=[session.close],
+            **extra,
+        )
 
     def execute(
         self, observers: Sequence[Observer] = (), jacobian: np.ndarray | None = None
@@ -98,10 +120,9 @@ class Run:
     def on_tick(self, callback: Callable[[float], None]) -> bool:
         """Call ``callback`` on every tick of a simulated clock, after physics and sensing
         (False when the clock has no ticks, e.g. wall time)."""
-        subscribe = getattr(self.clock, "subscribe", None)
-        if subscribe is None:
+        if not isinstance(self.clock, TickingClock):
             return False
-        subscribe(callback, OBSERVING)
+        self.clock.subscribe(callback, OBSERVING)
         return True
 
     def close(self) -> None:

@@ -24,7 +24,7 @@ import numpy as np
 
 from uvs.errors import ParameterError, finite_vector, positive
 from uvs.robots import RobotDescription
-from uvs.sim.geometric import _Trapezoid
+from uvs.sim.base import Trapezoid
 from uvs.sim.mujoco import mujoco
 
 # libbarrett's joint-velocity controller output filter and velocity feedback filter (rad/s).
@@ -146,7 +146,7 @@ class WamController:
         goal = self._inside("q", q)
         if self._mode != "position":
             self.hold()
-        self.follow(_Trapezoid(self._q_ref.copy(), goal, self.move_speed, self.move_accel))
+        self.follow(Trapezoid(self._q_ref.copy(), goal, self.move_speed, self.move_accel))
 
     def follow(self, path) -> None:  # noqa: ANN001 (at(t) -> (q, qdot), duration)
         """Position set-points ``path.at(t)`` (``t`` s from now) until ``path.duration``, then

@@ -13,7 +13,7 @@ import numpy as np
 
 from uvs.geometry import PinholeCamera
 from uvs.robots import ActiveSubset
-from uvs.sim.geometric import PointSensor
+from uvs.sim.base import PointSensor
 from uvs.sim.mujoco import mujoco
 from uvs.sim.mujoco.world import MujocoWorld
 

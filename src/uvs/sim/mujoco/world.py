@@ -23,7 +23,7 @@ from uvs.errors import ParameterError, choice, finite_vector
 from uvs.geometry import Intrinsics, PinholeCamera
 from uvs.protocols import JointLimits
 from uvs.robots import ActiveSubset
-from uvs.sim.geometric import PointSensor, SimWorld
+from uvs.sim.base import PointSensor, SimWorld
 from uvs.sim.mujoco import mujoco
 from uvs.sim.mujoco.camera import (
     REALSENSE_DEPTH,
