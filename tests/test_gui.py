@@ -17,7 +17,7 @@ from conftest import missing_dependency, needs
 from uvs.control.jacobian import explore_jacobian
 from uvs.control.records import StepRecord
 from uvs.control.servo import Servo, ServoConfig
-from uvs.control.stop import StopSignal
+from uvs.control.stop import RunSignal
 from uvs.features.layout import FeatureLayout
 from uvs.interface.gui import (
     PANEL_HEIGHT,
@@ -550,10 +550,9 @@ def _run_under_keys(x_env, world, keys: Callable[[Xdo, TaskGUI], None]) -> TaskG
     """Show frames in a run window (its arm moving) while ``keys`` presses keys; the GUI once
     its stop was requested."""
     abort = threading.Event()
-    stop = StopSignal()
+    stop = RunSignal()
     gui = TaskGUI(world.camera("center"), window="uvs keys test", stop=stop)
     assert gui.stop is stop
-    gui.arm = world.arm
     world.arm.command_velocity(np.array([0.2, 0.0, 0.0]))
     assert world.arm.controller.mode == "velocity"
     x = Xdo(x_env, gui.window)
@@ -573,10 +572,10 @@ def _run_under_keys(x_env, world, keys: Callable[[Xdo, TaskGUI], None]) -> TaskG
 @needs_render
 def test_run_keys_pause_resume_and_stop(x_env, world):
     def user(x: Xdo, gui: TaskGUI) -> None:
-        act(lambda: x.key("space"), lambda: gui.paused, again=True)
-        # pausing stopped the arm: its controller holds instead of following the velocity
-        assert world.arm.controller.mode == "position"
-        act(lambda: x.key("space"), lambda: not gui.paused, again=True)
+        act(lambda: x.key("space"), lambda: gui.stop.paused, again=True)
+        # the window only asks the run's signal: the loop stops the arm, the GUI never does
+        assert world.arm.controller.mode == "velocity"
+        act(lambda: x.key("space"), lambda: not gui.stop.paused, again=True)
         act(lambda: x.key("s"), lambda: gui.stop.requested, again=True)
 
     gui = _run_under_keys(x_env, world, user)

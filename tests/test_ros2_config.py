@@ -8,7 +8,6 @@ from __future__ import annotations
 import ast
 import json
 import os
-import threading
 import time
 import xml.etree.ElementTree as ET
 from collections.abc import Iterator
@@ -28,10 +27,11 @@ try:
 except ImportError as exc:  # pragma: no cover - depends on the machine
     missing_dependency(f"ROS 2 wheels ({exc}); pip install 'uvs-servo[ros2]'")
 
+from uvs.control.stop import RunSignal
 from uvs.errors import ConfigError, ParameterError, validated
 from uvs.ros2 import env, params
 from uvs.ros2.env import Graph, private_domain
-from uvs.ros2.status import PausableStop, RunStatus
+from uvs.ros2.status import RunStatus
 from uvs.runs.config import RunConfig, load_config
 from uvs.runs.worlds.ros2 import settings as ros2_settings
 
@@ -265,13 +265,13 @@ class _Record:
 
 
 def test_status_topic_and_the_stop_and_pause_services(graph: Graph) -> None:
-    """~/status follows the run's hooks; ~/pause makes the loop's check halt the arm and wait
-    (in the checking thread) until resumed; ~/stop ends a pause and is the run's stop."""
+    """~/status follows the run's hooks (``held`` from the loop's ``on_hold``); ~/pause and
+    ~/stop only set the run's signal (never blocking, never commanding the arm); a stop ends a
+    pause, and a stopping run refuses one."""
     from uvs.control.records import Outcome
 
-    halts = []
-    stop = PausableStop(lambda: halts.append(threading.current_thread().name))
-    status = RunStatus(graph.node("uvs_servo_status"), stop)
+    signal = RunSignal()
+    status = RunStatus(graph.node("uvs_servo_status"), signal)
     heard = []
     probe = graph.node("status_probe")
     from uvs.ros2.task import latched
@@ -285,33 +285,24 @@ def test_status_topic_and_the_stop_and_pause_services(graph: Graph) -> None:
         status.on_step(_Record(phase="waypoint", step=1, image_error=12.345678))
         assert wait(lambda: heard[-1]["phase"] == "waypoint", 5.0)
         assert (heard[-1]["step"], heard[-1]["error"]) == (1, 12.346)
-        assert not stop.requested
+        assert not signal.requested and not signal.paused
 
         answer = _call(probe, SetBool, "/uvs_servo_status/pause", SetBool.Request(data=True))
-        assert answer.success and stop.paused
-        checked = []
-        loop = threading.Thread(target=lambda: checked.append(stop.requested), name="loop")
-        loop.start()
-        assert wait(lambda: halts == ["loop"], 5.0)  # the arm halted, in the loop's thread
-        assert wait(lambda: heard[-1]["held"] and heard[-1]["paused"], 5.0)
-        time.sleep(0.2)
-        assert loop.is_alive() and not checked  # it waits while paused
-        assert not stop.nonblocking().requested  # the window's view never waits
-        _call(probe, SetBool, "/uvs_servo_status/pause", SetBool.Request(data=False))
-        loop.join(5.0)
-        assert checked == [False]
-        assert wait(lambda: not heard[-1]["held"], 5.0)
+        assert answer.success and signal.paused and not signal.requested
+        assert wait(lambda: heard[-1]["paused"] and not heard[-1]["held"], 5.0)
+        status.on_hold(True)  # the loop stopped the arm and holds
+        assert wait(lambda: heard[-1]["held"], 5.0)
+        answer = _call(probe, SetBool, "/uvs_servo_status/pause", SetBool.Request(data=False))
+        assert answer.success and not signal.paused
+        status.on_hold(False)
+        assert wait(lambda: not heard[-1]["held"] and not heard[-1]["paused"], 5.0)
 
         _call(probe, SetBool, "/uvs_servo_status/pause", SetBool.Request(data=True))
-        loop = threading.Thread(target=lambda: checked.append(stop.requested))
-        loop.start()
-        assert wait(lambda: len(halts) == 2, 5.0)
         answer = _call(probe, Trigger, "/uvs_servo_status/stop", Trigger.Request())
-        loop.join(5.0)
-        assert answer.success and checked == [False, True]
-        assert stop.reason == "the stop service" and stop.nonblocking().requested
+        assert answer.success and signal.requested and not signal.paused  # it ends the pause
+        assert signal.reason == "the stop service"
         refused = _call(probe, SetBool, "/uvs_servo_status/pause", SetBool.Request(data=True))
-        assert not refused.success and "stopping" in refused.message
+        assert not refused.success and "stopping" in refused.message and not signal.paused
 
         status.on_end(
             _Record(steps=7, final_image_error=0.5, outcome=Outcome.STOPPED, reason="stopped")

@@ -9,10 +9,11 @@ import numpy as np
 import pydantic
 import pytest
 
+from uvs.clock import OBSERVING
 from uvs.control.jacobian import JacobianConfig, explore_jacobian, weak_joints
 from uvs.control.records import Outcome, StepLog, StepRecord
 from uvs.control.servo import Servo, ServoConfig
-from uvs.control.stop import StopSignal
+from uvs.control.stop import RunSignal
 from uvs.errors import ConfigError, ParameterError, validated
 from uvs.protocols import FeatureLost, JointLimits
 from uvs.safety.limits import clip_velocity, limit_step
@@ -616,7 +617,7 @@ def test_forward_differences_use_one_motion_per_joint():
 class StopAt:
     """Requests a stop once step ``step`` is recorded (as the GUI's stop key would)."""
 
-    def __init__(self, stop: StopSignal, step: int):
+    def __init__(self, stop: RunSignal, step: int):
         self.stop, self.step = stop, step
 
     def on_step(self, record: StepRecord) -> None:
@@ -628,7 +629,7 @@ class StopAt:
 def test_a_stop_request_ends_the_run_at_the_next_check_with_the_arm_stopped(mode: str):
     world = _world()
     goal = world.sample_target(np.random.default_rng(2))[1]
-    stop = StopSignal()
+    stop = RunSignal()
     servo = Servo(
         world.arm,
         world.sensor,
@@ -647,11 +648,98 @@ def test_a_stop_request_ends_the_run_at_the_next_check_with_the_arm_stopped(mode
 def test_a_stop_requested_during_exploration_moves_nothing_more():
     world = _world()
     arm = RecordingArm(world.arm)
-    stop = StopSignal()
+    stop = RunSignal()
     stop.request("shutdown")
     goal = world.sensor.true_features(world.arm.joint_positions()) + 20.0
     result = Servo(arm, world.sensor, world.layout, stop=stop).run(goal)
     assert result.outcome is Outcome.STOPPED and arm.targets == []
+
+
+class PauseUser:
+    """Pauses the run's signal at clock time ``at`` (on a tick, as the GUI's space key within
+    the clock's waits) and resumes it (or stops the run, with ``stop``) once the loop held the
+    arm ``seconds``; records the arm's joint speed while held and the loop's ``on_hold``
+    calls."""
+
+    def __init__(self, world, signal: RunSignal, at: float, seconds: float, stop: bool = False):
+        self.world, self.signal, self.at, self.seconds, self.stop = world, signal, at, seconds, stop
+        self.held: list[tuple[bool, float]] = []
+        self.speeds: list[float] = []
+        world.clock.subscribe(self.tick, OBSERVING)
+
+    def tick(self, _dt: float) -> None:
+        now = self.world.clock.now()
+        if now >= self.at and not self.held:
+            self.signal.pause(True)
+        elif len(self.held) == 1:  # the loop holds
+            self.speeds.append(float(np.abs(self.world.arm.joint_velocities()).max()))
+            if now >= self.held[0][1] + self.seconds:
+                if self.stop:
+                    self.signal.request("quit while paused")
+                else:
+                    self.signal.pause(False)
+
+    def on_hold(self, held: bool) -> None:
+        self.held.append((held, self.world.clock.now()))
+
+    def on_step(self, record: StepRecord) -> None:
+        pass
+
+
+def _paused_run(mode: str, at: float | None, seconds: float = 1.0, stop: bool = False):
+    world = _world(noise=0.0)
+    goal = world.sample_target(np.random.default_rng(2))[1]
+    signal, log = RunSignal(), StepLog()
+    user = PauseUser(world, signal, np.inf if at is None else at, seconds, stop)
+    servo = Servo(world.arm, world.sensor, world.layout, ServoConfig(mode=mode), [user, log])
+    servo.stop = signal
+    return servo.run(goal), log.records, user
+
+
+@pytest.mark.parametrize("at", [0.5, 12.0])  # exploring; servoing
+def test_a_paused_run_holds_the_arm_and_resumes_where_it_was(at: float):
+    """Position mode (the arm at rest between motions): the run paused for 1 s, exploring or
+    servoing, is the run without the pause, step for step, only later."""
+    result, records, user = _paused_run("position", at)
+    plain, plain_records, _ = _paused_run("position", None)
+    assert [h for h, _ in user.held] == [True, False]
+    (_, start), (_, end) = user.held
+    assert 1.0 <= end - start <= 1.0 + 0.06  # held until resumed (a poll late at most)
+    assert user.speeds and max(user.speeds) < 1e-9  # stopped and held while paused
+    assert result.success and result.steps == plain.steps
+    for a, b in zip(records, plain_records, strict=True):
+        np.testing.assert_allclose(a.q, b.q, atol=1e-12)
+        np.testing.assert_allclose(a.y, b.y, atol=1e-9)
+    assert records[-1].time > plain_records[-1].time + 0.9
+
+
+def test_a_pause_within_a_velocity_step_stops_the_arm_and_finishes_the_step_after():
+    plain, plain_records, _ = _paused_run("velocity", None)
+    t = plain_records[2].time + 0.1  # within the 4th step's 0.3 s command
+    result, records, user = _paused_run("velocity", t)
+    assert [h for h, _ in user.held] == [True, False] and user.held[0][1] < t + 0.06
+    assert max(user.speeds[len(user.speeds) // 2 :]) < 1e-9  # braked, then held still
+    assert result.success, result.reason
+    step, plain_step = records[3], plain_records[3]  # the paused step's whole motion
+    np.testing.assert_allclose(step.dq_sent, plain_step.dq_sent, atol=1e-12)  # same command
+    moved, plain_moved = step.q - records[2].q, plain_step.q - plain_records[2].q
+    np.testing.assert_allclose(moved, plain_moved, atol=0.02 * np.abs(plain_moved).max())
+
+
+def test_a_stop_while_paused_ends_the_run_with_the_arm_stopped():
+    result, records, user = _paused_run("velocity", 12.0, stop=True)
+    assert result.outcome is Outcome.STOPPED and result.reason == "stopped: quit while paused"
+    assert [h for h, _ in user.held] == [True, False]
+    assert records[-1].time < user.held[0][1]  # no step after the pause
+    np.testing.assert_allclose(user.world.arm.joint_velocities(), 0.0, atol=1e-9)
+
+
+def test_a_stopping_run_refuses_a_pause():
+    signal = RunSignal()
+    assert signal.pause(True) and signal.paused
+    signal.request("stop key")
+    assert not signal.paused and not signal.pause(True) and not signal.paused
+    assert signal.reason == "stop key"
 
 
 class Hidden:

@@ -2,7 +2,7 @@
 
 Outside a run both raise KeyboardInterrupt (nothing moves yet; ``uvs`` prints one line and exits
 130). While a run executes (:func:`stopping_on_signals`) the first one requests the run's stop
-(:class:`~uvs.control.stop.StopSignal`, reason ``interrupted``; a line on stdout says so): the
+(:class:`~uvs.control.stop.RunSignal`, reason ``interrupted``; a line on stdout says so): the
 loop stops the arm and the run ends as ``stopped``, recorded in full. A second one raises
 KeyboardInterrupt at once; the loop's ``finally`` still stops the arm.
 """
@@ -16,7 +16,7 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 
-from uvs.control.stop import StopSignal
+from uvs.control.stop import RunSignal
 
 INTERRUPTED = "interrupted"  # the stop request's reason
 EXIT_STATUS = 130  # 128 + SIGINT, as a shell reports Ctrl-C
@@ -54,7 +54,7 @@ def handling_signals(handler: Callable[[int, object], None]) -> Iterator[None]:
 
 
 @contextmanager
-def stopping_on_signals(stop: StopSignal) -> Iterator[Interrupt]:
+def stopping_on_signals(stop: RunSignal) -> Iterator[Interrupt]:
     """While inside, the first SIGINT/SIGTERM requests ``stop`` (reason ``interrupted``) and a
     second raises KeyboardInterrupt; afterwards the previous handlers are back."""
     received = Interrupt()

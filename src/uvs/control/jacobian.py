@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from uvs.control.records import ExploreRecord
-from uvs.control.stop import StopRequested, StopSignal
 from uvs.errors import ParameterError
 from uvs.protocols import Arm, FeatureSource
 
@@ -61,7 +60,7 @@ def explore_jacobian(
     arm: Arm,
     source: FeatureSource,
     config: JacobianConfig | None = None,
-    stop: StopSignal | None = None,
+    check: Callable[[], None] | None = None,
     on_motion: Callable[[ExploreRecord], None] | None = None,
 ) -> np.ndarray:
     """Move each active joint +delta (and -delta) from the start, most distal first.
@@ -69,9 +68,10 @@ def explore_jacobian(
     Column j is the central difference (y(+delta) - y(-delta)) / (2 delta), or with ``order =
     "forward"`` (y(+delta) - y(0)) / delta; the arm returns to the start after each joint.
     Raises ParameterError when an exploratory position would leave the joint limits (before
-    anything moves), and StopRequested when ``stop`` is requested between two motions. Joints
-    that barely move the features are found by :func:`weak_joints`. ``on_motion`` is told every
-    motion (an :class:`~uvs.control.records.ExploreRecord`) before the arm moves.
+    anything moves). ``check`` is called before each offset motion (the loop's: it holds while
+    the run is paused and raises to stop it). Joints that barely move the features are found
+    by :func:`weak_joints`. ``on_motion`` is told every motion (an
+    :class:`~uvs.control.records.ExploreRecord`) before the arm moves.
     """
     cfg = config or JacobianConfig()
     delta = cfg.delta
@@ -95,8 +95,8 @@ def explore_jacobian(
     for j in reversed(range(len(q0))):
         samples = []
         for sign in signs:
-            if stop is not None and stop.requested:
-                raise StopRequested(stop.reason)
+            if check is not None:
+                check()
             move(j, sign * delta)
             samples.append(source.measure())
         move(j, 0.0)
@@ -116,3 +116,28 @@ def weak_joints(J: np.ndarray, min_relative_norm: float) -> np.ndarray:
     if largest <= 0:
         return np.arange(J.shape[1])
     return np.flatnonzero(norms < min_relative_norm * largest)
+
+
+def solvable_joints(
+    J: np.ndarray, names: Sequence[str], min_relative_norm: float
+) -> np.ndarray | None:
+    """The joints (a boolean mask; None: all of them) whose columns of ``J`` move the features.
+
+    The weak ones (:func:`weak_joints`) are reported and left out; :class:`DegenerateJacobianError`
+    when none is left."""
+    weak = weak_joints(J, min_relative_norm)
+    if weak.size == 0:
+        return None
+    weak_names = [names[j] for j in weak]
+    norms = np.linalg.norm(J, axis=0)
+    if weak.size == J.shape[1]:
+        raise DegenerateJacobianError(weak_names, norms, J)
+    log.warning(
+        "%s barely move the tracked point (column norm %s of %.3g): left out of the solve",
+        ", ".join(weak_names),
+        ", ".join(f"{norms[j]:.3g}" for j in weak),
+        norms.max(),
+    )
+    used = np.ones(J.shape[1], bool)
+    used[weak] = False
+    return used

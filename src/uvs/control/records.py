@@ -60,8 +60,9 @@ class Observer(Protocol):
 
     An observer may also define ``on_explore(record)`` (an :class:`ExploreRecord` before every
     exploratory motion), ``on_plan(waypoints, goal)`` (the planned waypoints (n, size) and the
-    goal, before the first step and when a followed goal moves) and ``on_end(result)`` (the
-    :class:`ServoResult`, once the arm is stopped).
+    goal, before the first step and when a followed goal moves), ``on_hold(held)`` (True when
+    the loop stops and holds the arm for a pause, False when it resumes) and ``on_end(result)``
+    (the :class:`ServoResult`, once the arm is stopped).
     """
 
     def on_step(self, record: StepRecord) -> None: ...

@@ -1,12 +1,14 @@
-"""The UVS loop, the one every run goes through: exploratory Jacobian, then waypoints, solve
-J dq = e, execute, Broyden update, convergence steps.
+"""The UVS loop, the one every run goes through: exploratory Jacobian, then waypoints, the control
+law's step (:mod:`uvs.control.law`: solve J dq = e, limits), execute, its Broyden update,
+convergence steps.
 
 Position mode sends one ``move_to(q + dq)`` per sub-reach; velocity mode commands ``dq / T`` for
-``T`` seconds (norm-clipped) and goes straight on to the next command (seed 2.3). A run ends with
-an :class:`Outcome` and its reason, the arm stopped, whatever happened.
+``T`` seconds (norm-clipped) and goes straight on to the next command (seed 2.3). The run's
+:class:`~uvs.control.stop.RunSignal` is checked before every motion and within velocity steps.
+A run ends with an :class:`Outcome` and its reason, the arm stopped, whatever happened.
 
-Long because the loop, its step and the helpers only they use (goal checks, row weights, the
-Bezier's up direction, interruptible waits) are one algorithm sharing the loop's state.
+Long because the loop, its step and what only they use (goal following and checks, records,
+waits for lost features, pauses and stops) are one algorithm sharing the loop's state.
 """
 
 from __future__ import annotations
@@ -14,82 +16,31 @@ from __future__ import annotations
 import dataclasses
 import logging
 from collections.abc import Callable, Sequence
-from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, PositiveFloat
 
-from uvs.control.broyden import broyden_update
+from uvs.control.config import ServoConfig
 from uvs.control.jacobian import (
     DegenerateJacobianError,
     JacobianConfig,
     check_room,
     explore_jacobian,
-    weak_joints,
+    solvable_joints,
 )
+from uvs.control.law import ControlLaw, row_weights
 from uvs.control.records import ExploreRecord, Observer, Outcome, ServoResult, StepRecord
-from uvs.control.solvers import solve
-from uvs.control.stop import StopRequested, StopSignal
+from uvs.control.stop import RunSignal, StopRequested
 from uvs.control.trajectory import convergence_target, waypoints
 from uvs.errors import Fault, ParameterError
 from uvs.features.layout import FeatureLayout
 from uvs.protocols import Arm, FeatureLost, FeatureSource
 from uvs.safety import SafeArm, SafetyConfig
-from uvs.safety.limits import clip_norm, clip_velocity, limit_step
+from uvs.safety.limits import clip_velocity
 from uvs.safety.watchdog import WatchedSource
 
 log = logging.getLogger(__name__)
 
-
-class ServoConfig(BaseModel):
-    """Every choice of the servo loop, validated on construction (see ``uvs.errors.validated``)."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
-
-    mode: Literal["position", "velocity"] = Field(
-        "velocity", description="position: move_to per sub-reach; velocity: dq/T for T s"
-    )
-    solver: Literal["pinv", "qr", "svd", "dls"] = Field(
-        "svd", description="how J dq = e is solved (dls: damped least squares)"
-    )
-    rcond: float = Field(0.01, gt=0, lt=1, description="singular-value cut-off (pinv, qr, svd)")
-    damping: PositiveFloat = Field(20.0, description="dls damping (px per rad)")
-    depth_weight: PositiveFloat = Field(
-        500.0, description="px per metre: weight of depth rows against pixel rows in the solve"
-    )
-    trajectory: Literal["line", "bezier"] = Field(
-        "bezier", description="waypoints on a straight line or a cubic Bezier curve"
-    )
-    waypoints: int = Field(15, ge=2, le=1000, description="number of waypoints incl. the start")
-    bezier_turn: float = Field(0.3, ge=0, le=10, description="how strongly the curve turns")
-    bezier_uniformity: float = Field(0.5, ge=0, le=1, description="1 even speed, 0 slow ends")
-    alpha: float = Field(0.5, gt=0, le=1, description="Broyden update scale")
-    epsilon: PositiveFloat = Field(0.01, description="Broyden denominator guard")
-    update_jacobian: bool = True
-    step_duration: float = Field(0.3, gt=0, le=10, description="T of a velocity sub-reach (s)")
-    max_joint_speed: float = Field(0.5, gt=0, le=10, description="velocity norm limit (rad/s)")
-    max_joint_step: float = Field(0.25, gt=0, le=3, description="norm limit of one dq (rad)")
-    convergence_steps: bool = True
-    convergence_threshold: PositiveFloat = Field(15.0, description="start convergence below (px)")
-    success_threshold: PositiveFloat = Field(1.0, description="image error for success (px)")
-    depth_threshold: PositiveFloat = Field(0.005, description="depth error for success (m)")
-    max_steps: int = Field(100, gt=0, le=100_000, description="step budget of a run")
-    divergence_steps: int = Field(
-        6, gt=0, le=1000, description="stop after the error grows this many steps in a row"
-    )
-    lost_wait: float = Field(
-        2.0, ge=0, le=60, description="lost features: the arm holds this long for them (s)"
-    )
-    target_jump: float | None = Field(
-        None,
-        gt=0,
-        le=10000,
-        description="a tracked target that moves more image px than this between two steps was "
-        "found somewhere else (re-detected on a look-alike as the tool hides it): its last "
-        "position is the goal (none: it may move any amount)",
-    )
-
-
+HOLD_POLL = 0.05  # s of the arm's clock between two looks at a paused run's signal
 JacobianModel = Callable[[np.ndarray], np.ndarray]
 
 
@@ -100,8 +51,11 @@ class Servo:
     and the features are watched (:class:`~uvs.safety.watchdog.WatchedSource`): a bad reading,
     a refused command or frozen features end the run as :attr:`Outcome.FAULT`. With
     ``jacobian_model`` (a function of the joint positions) the loop is the model-based servo:
-    it uses that Jacobian at every step instead of the Broyden estimate. ``stop`` is checked
-    before every motion (and within velocity steps).
+    it uses that Jacobian at every step instead of the Broyden estimate. Each step's joint
+    step and Jacobian update come from the :class:`~uvs.control.law.ControlLaw`. ``stop`` (the
+    run's :class:`~uvs.control.stop.RunSignal`) is checked before every motion and within
+    velocity steps: a stop ends the run; while paused the arm is stopped and held (observers'
+    ``on_hold(True)``, then ``on_hold(False)``) and the run resumes where it was.
     """
 
     def __init__(
@@ -114,7 +68,7 @@ class Servo:
         jacobian_model: JacobianModel | None = None,
         *,
         exploration: JacobianConfig | None = None,
-        stop: StopSignal | None = None,
+        stop: RunSignal | None = None,
         safety: SafetyConfig | None = None,
     ) -> None:
         if source.size != layout.size:
@@ -122,13 +76,13 @@ class Servo:
         self.arm = SafeArm.around(arm, safety)
         self.layout = layout
         self.config = config or ServoConfig()
-        self._weights = self._row_weights()
-        self.source = WatchedSource(source, self.arm, self._weights)
+        weights = row_weights(layout, self.config.depth_weight)
+        self.source = WatchedSource(source, self.arm, weights)
+        self.law = ControlLaw(self.config, self.arm.limits, weights)
         self.exploration = exploration or JacobianConfig()
         self.observers = list(observers)
         self.jacobian_model = jacobian_model
-        self.stop = stop or StopSignal()
-        self._used: np.ndarray | None = None  # the joints in the solve (None: all)
+        self.stop = stop or RunSignal()
 
     def run(
         self, goal: np.ndarray | FeatureSource, jacobian: np.ndarray | None = None
@@ -153,9 +107,7 @@ class Servo:
             result = self._explore_and_servo(goal, jacobian)
         finally:
             self._halt()
-        for observer in self.observers:
-            if hasattr(observer, "on_end"):
-                observer.on_end(result)
+        self._tell("on_end", result)
         return result
 
     def _explore_and_servo(
@@ -170,14 +122,15 @@ class Servo:
             check_room(q0, self.arm, self.exploration)  # bad input: nothing moved yet
             try:
                 J0 = explore_jacobian(
-                    self.arm, _Waiting(self), self.exploration, self.stop, self._explore_notify
+                    self.arm, _Waiting(self), self.exploration, self._check, self._explore_notify
                 )
             except Exception as exc:
                 return self._ended_exploring(exc, goal)
             log.info("initial Jacobian %s", J0.tolist())
         if J0 is not None:
             try:
-                self._used = self._solvable_joints(J0)
+                used = solvable_joints(J0, self.arm.joint_names, self.exploration.min_relative_norm)
+                self.law = dataclasses.replace(self.law, used=used)
             except DegenerateJacobianError as exc:
                 return self._ended_exploring(exc, goal)
         return self._servo(goal, J0)
@@ -217,7 +170,7 @@ class Servo:
                 cfg.waypoints,
                 turn=cfg.bezier_turn,
                 uniformity=cfg.bezier_uniformity,
-                direction=self._up_direction() if cfg.bezier_turn > 0 else None,
+                direction=_up_direction(layout) if cfg.bezier_turn > 0 else None,
             )
             path, planned_goal, shown_goal, target_hidden = planned, goal, None, False
             ramp = np.linspace(0.0, 1.0, len(planned))[:, None]  # the start stays, the end follows
@@ -244,13 +197,14 @@ class Servo:
                             goal = seen
                     path = planned + ramp * (goal - planned_goal)
                 if shown_goal is None or layout.image_error(goal - shown_goal) > 1.0:
-                    self._plan(path, goal)
+                    self._tell("on_plan", path, goal)
                     shown_goal = goal
                 if self._reached(goal - y):
                     outcome = Outcome.REACHED
                     break
                 if steps == cfg.max_steps:
                     break
+                self._hold()
                 if self.stop.requested:
                     outcome, detail = Outcome.STOPPED, self.stop.reason
                     break
@@ -284,32 +238,11 @@ class Servo:
             excluded_joints=self._excluded(),
         )
 
-    def _solvable_joints(self, J: np.ndarray) -> np.ndarray | None:
-        """The joints the solve uses: those that move the features (None: all of them).
-
-        Joints whose exploratory column is weak are reported and left out; the run stops only
-        when none is left (:class:`DegenerateJacobianError`)."""
-        weak = weak_joints(J, self.exploration.min_relative_norm)
-        if weak.size == 0:
-            return None
-        names = [self.arm.joint_names[j] for j in weak]
-        norms = np.linalg.norm(J, axis=0)
-        if weak.size == J.shape[1]:
-            raise DegenerateJacobianError(names, norms, J)
-        log.warning(
-            "%s barely move the tracked point (column norm %s of %.3g): left out of the solve",
-            ", ".join(names),
-            ", ".join(f"{norms[j]:.3g}" for j in weak),
-            norms.max(),
-        )
-        used = np.ones(J.shape[1], bool)
-        used[weak] = False
-        return used
-
     def _excluded(self) -> tuple[str, ...]:
-        if self._used is None:
+        used = self.law.used
+        if used is None:
             return ()
-        return tuple(n for n, u in zip(self.arm.joint_names, self._used, strict=True) if not u)
+        return tuple(n for n, u in zip(self.arm.joint_names, used, strict=True) if not u)
 
     def _halt(self) -> None:
         """Stop the arm; a driver that cannot stop is logged (the run already has its reason)."""
@@ -329,22 +262,12 @@ class Servo:
         index: int,
         step: int,
     ) -> StepRecord:
-        """One sub-reach: solve, execute, measure, update J; reported to the observers."""
-        cfg, weights = self.config, self._weights
+        """One sub-reach: the law's step, execute, measure, the law's update of J; reported to
+        the observers."""
         if self.jacobian_model is not None:
             J = self.jacobian_model(q)
-        used = slice(None) if self._used is None else self._used
-        solution = solve(
-            (weights[:, None] * J)[:, used],
-            weights * (target - y),
-            cfg.solver,
-            rcond=cfg.rcond,
-            damping=cfg.damping,
-        )
-        requested = np.zeros(len(q))
-        requested[used] = solution.dq
-        dq = limit_step(q, clip_norm(requested, cfg.max_joint_step), self.arm.limits)
-        dq_sent, qdot_sent = self._execute(q, dq)
+        command = self.law.step(q, y, J, target)
+        dq_sent, qdot_sent = self._execute(q, command.dq)
         self.source.expect(J @ dq_sent)
 
         def hold(held: str, note: str) -> None:  # a waiting / resumed record
@@ -358,10 +281,20 @@ class Servo:
         if waited:  # the arm held: where it stopped
             q_new = self.arm.joint_positions()
         updated = False
-        if self.jacobian_model is None and cfg.update_jacobian and phase == "waypoint":
-            J, updated = broyden_update(J, q_new - q, y_new - y, cfg.alpha, cfg.epsilon)
+        if self.jacobian_model is None and phase == "waypoint":
+            J, updated = self.law.update(J, q_new - q, y_new - y)
         record = self._record(
-            step, phase, index, q_new, dq, requested, y_new, target, goal, J, solution.condition
+            step,
+            phase,
+            index,
+            q_new,
+            command.dq,
+            command.requested,
+            y_new,
+            target,
+            goal,
+            J,
+            command.condition,
         )
         record = dataclasses.replace(record, updated=updated, dq_sent=dq_sent, qdot_sent=qdot_sent)
         self._notify(record)
@@ -430,11 +363,6 @@ class Servo:
     def _goal(self, goal: np.ndarray) -> np.ndarray:
         return self.layout.check_target(goal, "goal")
 
-    def _plan(self, path: np.ndarray, goal: np.ndarray) -> None:
-        for observer in self.observers:
-            if hasattr(observer, "on_plan"):
-                observer.on_plan(path, goal)
-
     def _jacobian(self, q: np.ndarray, jacobian: np.ndarray | None, size: int) -> np.ndarray:
         if self.jacobian_model is not None:
             return _matrix("model Jacobian", self.jacobian_model(q), (size, len(q)))
@@ -448,21 +376,6 @@ class Servo:
             depth is None or depth <= self.config.depth_threshold
         )
 
-    def _row_weights(self) -> np.ndarray:
-        """Pixel rows weigh 1, depth rows ``depth_weight``: the solve sees one unit (px)."""
-        weights = np.ones(self.layout.size)
-        for s in self.layout.slots:
-            if s.z is not None:
-                weights[s.z] = self.config.depth_weight
-        return weights
-
-    def _up_direction(self) -> np.ndarray:
-        """Image "up" (-v) for every tracked point: the Bezier leaves and arrives vertically."""
-        direction = np.zeros(self.layout.size)
-        for s in self.layout.slots:
-            direction[s.v] = -1.0
-        return direction
-
     def _execute(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         """Send ``dq``: the joint change and (velocity mode) the velocity the supervisor sent."""
         cfg = self.config
@@ -470,28 +383,65 @@ class Servo:
             return self.arm.move_to(q + dq, blocking=True) - q, None
         qdot = clip_velocity(dq / cfg.step_duration, cfg.max_joint_speed, self.arm.limits.velocity)
         qdot = self.arm.command_velocity(qdot, cfg.step_duration)
-        self._wait(cfg.step_duration)
+        self._wait(cfg.step_duration, lambda rest: self.arm.command_velocity(qdot, rest))
         return qdot * cfg.step_duration, qdot
 
-    def _wait(self, seconds: float, slice_s: float = 0.05) -> None:
-        """Sleep ``seconds`` on the arm's clock in slices; a stop request ends the wait (the
-        loop then stops the arm)."""
+    def _wait(
+        self, seconds: float, resume: Callable[[float], None] | None = None, slice_s: float = 0.05
+    ) -> None:
+        """Sleep ``seconds`` on the arm's clock in slices, checking the run's signal after each
+        (:meth:`_check`); after a pause ``resume`` is given the seconds left (velocity steps
+        command the rest of their motion)."""
         slices = max(1, round(seconds / slice_s))
-        for _ in range(slices):
+        for i in range(1, slices + 1):
             self.arm.clock.sleep(seconds / slices)
-            if self.stop.requested:
-                raise StopRequested(self.stop.reason)
+            if self._check() and resume is not None and i < slices:
+                resume(seconds * (slices - i) / slices)
+
+    def _check(self) -> bool:
+        """Hold while the run is paused (:meth:`_hold`); raise :class:`StopRequested` once a
+        stop is requested (the loop then stops the arm). True when it held."""
+        held = self._hold()
+        if self.stop.requested:
+            raise StopRequested(self.stop.reason)
+        return held
+
+    def _hold(self) -> bool:
+        """While the run is paused: stop the arm and wait on its clock (a simulated world goes
+        on, the GUI sees it) until resumed or stopped. True when it held."""
+        if not self.stop.paused:
+            return False
+        log.info("paused: the arm holds")
+        self.arm.stop()
+        self._tell("on_hold", True)
+        while self.stop.paused:
+            self.arm.clock.sleep(HOLD_POLL)
+        log.info("stopping" if self.stop.requested else "resumed")
+        self._tell("on_hold", False)
+        return True
 
     def _explore_notify(self, record: ExploreRecord) -> None:
         log.debug("exploring %s %+.3f rad", record.joint, record.offset)
-        for observer in self.observers:
-            if hasattr(observer, "on_explore"):
-                observer.on_explore(record)
+        self._tell("on_explore", record)
 
     def _notify(self, record: StepRecord) -> None:
         log.debug("step %d %s error %.2f px", record.step, record.phase, record.image_error)
+        self._tell("on_step", record)
+
+    def _tell(self, hook: str, *args: object) -> None:
+        """Call ``hook`` on every observer that has it."""
         for observer in self.observers:
-            observer.on_step(record)
+            method = getattr(observer, hook, None)
+            if method is not None:
+                method(*args)
+
+
+def _up_direction(layout: FeatureLayout) -> np.ndarray:
+    """Image "up" (-v) for every tracked point: the Bezier leaves and arrives vertically."""
+    direction = np.zeros(layout.size)
+    for s in layout.slots:
+        direction[s.v] = -1.0
+    return direction
 
 
 class _Waiting:

@@ -1,27 +1,51 @@
-"""A stop request: a flag the servo loop checks, set by whoever wants the run to end (the GUI's
-stop and quit keys, a signal handler, a supervisor). Nothing is raised through other code."""
+"""The run's control signal: stop and pause requests, set by whoever steers the run (the GUI's
+keys, a signal handler, the ROS 2 services) and checked by the servo loop before every motion
+and within velocity steps. Setting it never blocks and nothing is raised through other code:
+the loop itself stops the arm, holds while paused and resumes where it was."""
 
 from __future__ import annotations
 
 import threading
 
 
-class StopSignal:
-    """Thread-safe: :meth:`request` from any thread; the loop checks :attr:`requested`."""
+class RunSignal:
+    """Thread-safe: :meth:`request` and :meth:`pause` from any thread; the loop reads
+    :attr:`requested` and :attr:`paused`."""
 
     def __init__(self) -> None:
-        self._event = threading.Event()
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._pause = threading.Event()
         self.reason = ""
 
     def request(self, reason: str) -> None:
-        """Ask the run to stop (the first reason is kept)."""
-        if not self._event.is_set():
-            self.reason = reason
-            self._event.set()
+        """Ask the run to stop (the first reason is kept); it ends a pause."""
+        with self._lock:
+            if not self._stop.is_set():
+                self.reason = reason
+                self._stop.set()
+            self._pause.clear()
+
+    def pause(self, paused: bool) -> bool:
+        """Ask the run to pause (True) or resume (False); refused (False) once it is stopping."""
+        with self._lock:
+            if self._stop.is_set():
+                return False
+            if paused:
+                self._pause.set()
+            else:
+                self._pause.clear()
+            return True
 
     @property
     def requested(self) -> bool:
-        return self._event.is_set()
+        """Whether a stop was requested."""
+        return self._stop.is_set()
+
+    @property
+    def paused(self) -> bool:
+        """Whether a pause is asked (never once a stop was requested)."""
+        return self._pause.is_set()
 
 
 class StopRequested(Exception):

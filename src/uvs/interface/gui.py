@@ -4,8 +4,9 @@ It works over any :class:`~uvs.protocols.Camera` (it only calls ``read``). :meth
 asks for the kind of task, what to track on the end effector (``p`` and one click, or ``c`` and
 four corners) and the target point, and returns only a valid :class:`PickedTask`. During the run it
 is an observer: :meth:`TaskGUI.on_step` keeps the latest record, :meth:`TaskGUI.on_frame` shows the
-overlay and reads the keys. It steers only through its :class:`~uvs.control.stop.StopSignal`
-(stop and quit keys, closing the window), which the servo loop checks, and by pausing.
+overlay and reads the keys. It steers only through the run's :class:`~uvs.control.stop.RunSignal`
+(stop and quit keys, closing the window: a stop; space: pause and resume), which the servo loop
+checks; it never blocks the run.
 """
 
 from __future__ import annotations
@@ -17,14 +18,14 @@ import cv2
 import numpy as np
 
 from uvs.control.records import StepRecord
-from uvs.control.stop import StopSignal
+from uvs.control.stop import RunSignal
 from uvs.interface.overlay import (
     OverlayView,
     draw_banner,
     draw_overlay,
     draw_text_block,
 )
-from uvs.protocols import Arm, Camera, Frame
+from uvs.protocols import Camera, Frame
 from uvs.tracking.regions import point_problem, quad_problem, region_center
 
 PANEL_HEIGHT = 100  # px of help text below the image (clicks there are outside the image)
@@ -80,8 +81,9 @@ def corners_problem(corners: np.ndarray, width: int, height: int) -> str | None:
 class TaskGUI:
     """An OpenCV window over ``camera``: :meth:`pick` the task, then watch the run.
 
-    During the run, ``s``, ``q`` and closing the window request ``stop`` (a new
-    :class:`~uvs.control.stop.StopSignal` unless one is given: pass the servo loop's).
+    During the run, ``s``, ``q`` and closing the window request the stop of ``stop`` and space
+    pauses or resumes it (a new :class:`~uvs.control.stop.RunSignal` unless one is given: pass
+    the run's).
     """
 
     def __init__(
@@ -90,17 +92,14 @@ class TaskGUI:
         window: str = "uvs task",
         tasks: Mapping[str, TaskKind] = TASK_KINDS,
         poll_ms: int = 30,
-        stop: StopSignal | None = None,
+        stop: RunSignal | None = None,
     ) -> None:
         if not tasks:
             raise ValueError("at least one task")
         self.camera, self.window, self.tasks, self.poll_ms = camera, window, dict(tasks), poll_ms
-        self.stop = StopSignal() if stop is None else stop
+        self.stop = RunSignal() if stop is None else stop
         self.task = next(iter(self.tasks))
         self.record: StepRecord | None = None
-        self.paused = False
-        # stopped when the user pauses: a real arm keeps its velocity while the window waits
-        self.arm: Arm | None = None
         self.message = ""  # the latest refusal, shown until the next valid input
         self._clicks: list[tuple[float, float]] = []
         self._opened = False
@@ -262,23 +261,24 @@ class TaskGUI:
         """Observer hook: keep the latest step for the overlay."""
         self.record = record
 
+    @property
+    def paused(self) -> bool:
+        """Whether the run's pause is asked (the loop holds the arm)."""
+        return self.stop.paused
+
     def on_frame(self, frame: Frame, view: OverlayView) -> None:
-        """Show ``frame`` with ``view`` and handle the keys; blocks while paused.
+        """Show ``frame`` with ``view`` and handle the keys (never blocks).
 
         ``s`` and ``q`` request :attr:`stop` (and end a pause); closing the window does too, and
-        then nothing more is shown.
+        then nothing more is shown. Space pauses or resumes the run.
         """
         if self.stop.requested and not self._opened:
             return
-        image = draw_overlay(frame.rgb, view)
-        self._show(image, self._run_lines())
+        self._show(draw_overlay(frame.rgb, view), self._run_lines())
         self._run_key(self._key(1))
-        while self.paused:
-            self._show(image, self._run_lines())
-            self._run_key(self._key(self.poll_ms))
 
     def _run_lines(self) -> list[str]:
-        state = "PAUSED - space to resume" if self.paused else "running"
+        state = "PAUSED (the arm holds) - space to resume" if self.paused else "running"
         if self.stop.requested:
             state = f"stopping ({self.stop.reason})"
         return [f"task: {self.task}   {state}", "space pause/resume   s stop now   q quit"]
@@ -287,10 +287,7 @@ class TaskGUI:
         reasons = {"s": "stop key", "q": "quit", "closed": "window closed"}
         if key in reasons:
             self.stop.request(reasons[key])
-            self.paused = False
             if key == "closed":
                 self._opened = False  # the user closed it: do not show it again
-        elif key == "space" and not self.stop.requested:  # a stopping run does not pause
-            self.paused = not self.paused
-            if self.paused and self.arm is not None:
-                self.arm.stop()
+        elif key == "space":  # refused by a stopping run
+            self.stop.pause(not self.paused)

@@ -35,10 +35,10 @@ class GuiRun:
 
     Every wait (the servo's velocity steps, the arm's ``move_to``) shows each newly tracked frame
     with the overlay: the region and the target while exploring, then the servo's plan and step.
-    The GUI's keys work: stop and quit request the run's stop (the GUI's ``stop`` signal, which
-    the servo loop checks between motions and within velocity steps); pause stops the arm's
-    velocity stream and blocks :meth:`sleep` until resumed (a ``move_to`` under way, at most one
-    exploratory motion, still ends).
+    The GUI's keys set the run's signal (the GUI's ``stop``), which the servo loop checks between
+    motions and within velocity steps: stop and quit end the run; pause makes the loop stop the
+    arm and hold, waiting on this clock, which goes on showing frames until the user resumes (a
+    ``move_to`` under way, at most one exploratory motion, still ends). Nothing here blocks.
     """
 
     def __init__(self, gui: TaskGUI, features: Tracked, goal: np.ndarray, clock: Clock) -> None:

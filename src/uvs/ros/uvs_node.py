@@ -146,5 +146,4 @@ def connect(settings: UvsSettings, node_name: str = "uvs_servo") -> UvsSession:
     if gui is None:
         return UvsSession(s, arm, features, goal)
     view = arm.clock = GuiRun(gui, features, goal, arm.clock)
-    gui.arm = arm  # stopped on pause
     return UvsSession(s, arm, features, goal, view, target)

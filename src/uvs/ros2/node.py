@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel
 
+from uvs.control.stop import RunSignal
 from uvs.features.layout import FeatureLayout
 from uvs.features.live import LiveFeatures
 from uvs.features.pace import Governor, PacedArm
@@ -37,7 +38,7 @@ from uvs.ros2.arm import Ros2Arm
 from uvs.ros2.camera import Ros2Camera, image_message
 from uvs.ros2.controllers import PRESETS, Controllers
 from uvs.ros2.env import Graph
-from uvs.ros2.status import PausableStop, RunStatus
+from uvs.ros2.status import RunStatus
 from uvs.ros2.task import wait_for_task
 from uvs.tracking import make_tracker
 
@@ -197,7 +198,7 @@ class Ros2Session:
         return self.features.tracked
 
     @property
-    def stop(self) -> PausableStop:
+    def stop(self) -> RunSignal:
         return self.status.stop
 
     def close(self) -> None:
@@ -242,7 +243,7 @@ def connect(settings: Ros2Settings) -> Ros2Session:
             connect_timeout=s.connect_timeout,
         )
         closers.append(arm.close)
-        status = RunStatus(node, PausableStop(arm.stop))
+        status = RunStatus(node, RunSignal())
         closers.append(status.close)
         camera = Ros2Camera(
             graph.node("uvs_camera"),
@@ -274,8 +275,7 @@ def connect(settings: Ros2Settings) -> Ros2Session:
     session = Ros2Session(graph, paced, camera, features, goal, status, unlog, target=target)
     if gui is not None:
         session.view = arm.clock = GuiRun(gui, features, goal, arm.clock)
-        gui.arm = arm  # stopped on pause
-        gui.stop = status.stop.nonblocking()  # the run's stop; its window never waits on it
+        gui.stop = status.stop  # the run's signal: the window's keys stop and pause the run
     return session
 
 

@@ -5,99 +5,28 @@ change: ``phase`` (connecting, ready, exploring, servoing, then the step's phase
 convergence, waiting, resumed; ended), ``step``, ``error`` (px), ``paused`` (asked) and
 ``held`` (the loop holds the arm), ``outcome`` and ``reason`` once the run ended.
 ``~/stop`` (std_srvs/Trigger) requests the run's stop; ``~/pause`` (std_srvs/SetBool) pauses
-(true) or resumes (false) it. Both act only through the run's :class:`PausableStop`, the stop
-signal the servo loop checks before every motion and within velocity steps: a service never
-commands the arm, and the status observer never blocks the loop.
+(true) or resumes (false) it. Both act only through the run's
+:class:`~uvs.control.stop.RunSignal`, which the servo loop checks before every motion and within
+velocity steps (while paused it stops and holds the arm): a service never commands the arm, and
+the status observer never blocks the loop.
 """
 
 from __future__ import annotations
 
 import json
-import logging
 import threading
-from collections.abc import Callable
 from typing import Any
 
-from uvs.control.stop import StopSignal
-
-log = logging.getLogger(__name__)
+from uvs.control.stop import RunSignal
 
 STATUS_TOPIC, STOP_SERVICE, PAUSE_SERVICE = "~/status", "~/stop", "~/pause"
-POLL = 0.05  # s between two looks at a paused run's signal
-
-
-class PausableStop(StopSignal):
-    """A run's stop signal that also pauses it (thread-safe; set from the services' thread).
-
-    While paused, the loop's check (:attr:`requested`, in the servo thread before every motion
-    and within velocity steps) calls ``halt`` (the arm's stop) and waits until resumed or
-    stopped: a motion under way (one trajectory) ends first. ``on_hold(True)`` is called when
-    the wait begins, ``on_hold(False)`` when it ends. The task window gets :meth:`nonblocking`,
-    which never waits (it is drawn within the arm's waits).
-    """
-
-    def __init__(self, halt: Callable[[], None]) -> None:
-        super().__init__()
-        self._halt = halt
-        self.on_hold: Callable[[bool], None] = lambda _held: None
-        self._running = threading.Event()
-        self._running.set()
-
-    def pause(self, paused: bool) -> None:
-        if paused:
-            self._running.clear()
-        else:
-            self._running.set()
-
-    @property
-    def paused(self) -> bool:
-        return not self._running.is_set()
-
-    @property
-    def stopping(self) -> bool:
-        """Whether a stop was requested (never waits)."""
-        return super().requested
-
-    @property
-    def requested(self) -> bool:
-        if self.paused and not self.stopping:
-            log.info("paused: the arm holds")
-            self._halt()
-            self.on_hold(True)
-            while not self._running.wait(POLL) and not self.stopping:
-                pass
-            log.info("stopping" if self.stopping else "resumed")
-            self.on_hold(False)
-        return self.stopping
-
-    def nonblocking(self) -> StopSignal:
-        """This signal as a :class:`StopSignal` whose ``requested`` never waits."""
-        return _Nonblocking(self)
-
-
-class _Nonblocking(StopSignal):
-    """A view of a :class:`PausableStop` (its state, not a copy) that never waits."""
-
-    def __init__(self, signal: PausableStop) -> None:  # the signal's state: no super().__init__
-        self._signal = signal
-
-    def request(self, reason: str) -> None:
-        self._signal.request(reason)
-
-    @property
-    def requested(self) -> bool:
-        return self._signal.stopping
-
-    @property
-    def reason(self) -> str:  # type: ignore[override]
-        return self._signal.reason
 
 
 class RunStatus:
     """Publishes a run's status on ``node`` and serves its stop and pause (an observer of the
     servo loop: every hook only publishes)."""
 
-    def __init__(self, node, stop: PausableStop) -> None:  # noqa: ANN001 (rclpy Node)
+    def __init__(self, node, stop: RunSignal) -> None:  # noqa: ANN001 (rclpy Node)
         from std_msgs.msg import String
         from std_srvs.srv import SetBool, Trigger
 
@@ -107,7 +36,6 @@ class RunStatus:
         self._lock = threading.Lock()  # one publication or the close at a time
         self._closed = False
         self.status: dict[str, Any] = {"phase": "connecting", "step": 0, "held": False}
-        stop.on_hold = lambda held: self.publish(held=held)
         self._pub = node.create_publisher(String, STATUS_TOPIC, latched())
         self._services = [
             node.create_service(Trigger, STOP_SERVICE, self._on_stop),
@@ -132,10 +60,9 @@ class RunStatus:
         return response
 
     def _on_pause(self, request, response):  # noqa: ANN001, ANN202
-        if self.stop.stopping:
+        if not self.stop.pause(request.data):
             response.success, response.message = False, f"stopping: {self.stop.reason}"
             return response
-        self.stop.pause(request.data)
         self.publish(paused=request.data)
         response.success = True
         response.message = "paused: the arm holds" if request.data else "resumed"
@@ -148,6 +75,9 @@ class RunStatus:
 
     def on_plan(self, _waypoints, _goal) -> None:  # noqa: ANN001
         self.publish(phase="servoing")
+
+    def on_hold(self, held: bool) -> None:
+        self.publish(held=held)
 
     def on_step(self, record) -> None:  # noqa: ANN001 (StepRecord)
         self.publish(phase=record.phase, step=record.step, error=_number(record.image_error))
