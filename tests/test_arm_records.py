@@ -57,10 +57,11 @@ def test_the_mujoco_model_puts_every_frame_where_the_dh_table_does(name):
     from uvs.sim.mujoco.mjcf import build_model
 
     r = RECORDS[name]
-    model = build_model(r, props=False)
+    marker = np.array([0.06, 0.0, 0.15])
+    model = build_model(r, props=False, marker=marker)
     data = mujoco.MjData(model)
     rng = np.random.default_rng(11)
-    for _ in range(50):
+    for _ in range(200):
         q = rng.uniform(r.lower, r.upper)
         data.qpos[:] = q
         mujoco.mj_kinematics(model, data)
@@ -70,6 +71,8 @@ def test_the_mujoco_model_puts_every_frame_where_the_dh_table_does(name):
             np.testing.assert_allclose(site.xpos, frames[i][:3, 3], atol=1e-9)
             np.testing.assert_allclose(site.xmat.reshape(3, 3), frames[i][:3, :3], atol=1e-9)
         np.testing.assert_allclose(data.site("tool").xpos, tool[:3, 3], atol=1e-9)
+        np.testing.assert_allclose(data.site("tool").xmat.reshape(3, 3), tool[:3, :3], atol=1e-9)
+        np.testing.assert_allclose(data.site("marker").xpos, (tool @ [*marker, 1])[:3], atol=1e-9)
         np.testing.assert_allclose(r.chain().fk(q), tool, atol=1e-12)
     peaks = [model.actuator(joint).ctrlrange[1] for joint in r.names]
     np.testing.assert_allclose(peaks, r.dynamics.peak_torque)

@@ -1,6 +1,6 @@
 """The UR5e, Panda and Gen3 descriptions: FK against independent products of the vendors' DH
 tables and their published poses, Jacobians against finite differences, and the MuJoCo model
-(kinematics equal to the DH chain, the libbarrett-like controller holds, tracks and moves)."""
+(the libbarrett-like controller holds, tracks and moves; its kinematics: test_arm_records)."""
 
 from __future__ import annotations
 
@@ -150,27 +150,6 @@ def test_limits_and_data(name):
 # ---------------------------------------------------------------- the MuJoCo model
 
 mujoco = require("mujoco")
-
-
-@pytest.mark.parametrize("name", NEW_ARMS)
-def test_mjcf_kinematics_equal_the_chain(name):
-    from uvs.sim.mujoco.mjcf import build_model
-
-    r = robot(name)
-    model = build_model(r, marker=(0.06, 0.0, 0.15))
-    data = mujoco.MjData(model)
-    chain = r.chain()
-    rng = np.random.default_rng(7)
-    for _ in range(100):
-        q = rng.uniform(r.lower, r.upper)
-        data.qpos[:] = q
-        mujoco.mj_kinematics(model, data)
-        frames = chain.frames(q)
-        for i in range(1, r.dof + 1):
-            np.testing.assert_allclose(data.site(f"frame{i}").xpos, frames[i][:3, 3], atol=1e-9)
-        np.testing.assert_allclose(
-            data.site("tool").xmat.reshape(3, 3), chain.fk(q)[:3, :3], atol=1e-9
-        )
 
 
 @pytest.mark.parametrize("name", NEW_ARMS)

@@ -1,4 +1,5 @@
-"""The generated MJCF: kinematics equal the DH table's, inertia and limits from the description."""
+"""The generated MJCF of the WAMs: the reference's poses, inertia and limits from the description
+(every arm's kinematics against its DH table: test_arm_records)."""
 
 from __future__ import annotations
 
@@ -13,35 +14,6 @@ from uvs.robots import wam4, wam7
 from uvs.sim.mujoco.mjcf import build_model
 
 mujoco = require("mujoco")
-
-
-def _rotation_angle(R: np.ndarray) -> float:
-    return float(np.arccos(np.clip((np.trace(R) - 1) / 2, -1.0, 1.0)))
-
-
-@pytest.mark.parametrize("robot", [wam7(), wam4()], ids=["wam7", "wam4"])
-def test_mjcf_kinematics_equal_dh_over_1000_configurations(robot):
-    model = build_model(robot, marker=(0.06, 0.0, 0.15))
-    data = mujoco.MjData(model)
-    chain = robot.chain()
-    rng = np.random.default_rng(3)
-    worst_pos = worst_rot = 0.0
-    for _ in range(1000):
-        q = rng.uniform(robot.lower, robot.upper)
-        data.qpos[:] = q
-        mujoco.mj_kinematics(model, data)
-        frames = chain.frames(q)
-        for i in range(1, robot.dof + 1):
-            site = data.site(f"frame{i}")
-            worst_pos = max(worst_pos, np.abs(site.xpos - frames[i][:3, 3]).max())
-            R = site.xmat.reshape(3, 3)
-            worst_rot = max(worst_rot, _rotation_angle(R.T @ frames[i][:3, :3]))
-        T = chain.fk(q)
-        worst_pos = max(worst_pos, np.abs(data.site("tool").xpos - T[:3, 3]).max())
-        marker = T[:3, :3] @ np.array([0.06, 0.0, 0.15]) + T[:3, 3]
-        worst_pos = max(worst_pos, np.abs(data.site("marker").xpos - marker).max())
-    assert worst_pos <= 1e-6
-    assert worst_rot <= 1e-6
 
 
 def test_sanity_values_of_the_reference():
