@@ -12,19 +12,20 @@ import time
 from pathlib import Path
 
 from uvs.cli.interrupt import EXIT_STATUS
-from uvs.cli.options import SEED, HelpFormatter, Number, OutputPath, add_set
+from uvs.cli.options import HelpFormatter, Number, OutputPath, add_set
 from uvs.cli.ros_options import (
     ADDRESS_HELP,
+    add_sim_fields,
     address,
     check_display,
     interrupt_on_signals,
     node_name,
+    sim_config,
 )
 from uvs.errors import ParameterError
-from uvs.robots import ROBOTS
+from uvs.runs.sim_side import SimWamConfig, arguments
 from uvs.tracking import DEFAULT_TRACKER
 
-PHYSICS = ("mujoco", "kinematic")
 DURATION = Number(float, 0, 7 * 24 * 3600.0, low_open=True)  # s, at most a week
 RECORD_TIMEOUT = 60.0  # s an interrupted UVS node has to end and record its run
 
@@ -43,36 +44,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         epilog="examples:\n  uvs ros sim-wam\n  uvs ros sim-wam --robot wam4 --physics kinematic",
         formatter_class=HelpFormatter,
     )
-    sim.add_argument("--robot", choices=sorted(ROBOTS), default="wam7", help="the robot")
-    sim.add_argument(
-        "--physics",
-        choices=PHYSICS,
-        default="mujoco",
-        help="mujoco: WAM dynamics and a rendered RGB-D camera; kinematic: joints only",
-    )
-    sim.add_argument("--namespace", default="/wam", help="wam_node's namespace")
-    sim.add_argument(
-        "--node-name",
-        type=node_name,
-        default="wam_node",
-        help="the node's name: two nodes of one name cannot share a master",
-    )
-    sim.add_argument("--camera-namespace", default="/camera", help="the camera topics' namespace")
-    sim.add_argument(
-        "--camera-rate",
-        type=Number(float, 0, 90, low_open=True),
-        default=30.0,
-        help="frames per second",
-    )
-    sim.add_argument("--seed", type=SEED, default=0, help="the demo episode (cube pick, goal)")
-    _real_time_flag(sim)
-    sim.add_argument(
-        "--no-sim-time",
-        dest="sim_time",
-        action="store_false",
-        help="no /clock: stamps on the wall clock, /use_sim_time set false (for clients that "
-        "use wall time; default: /clock and /use_sim_time true, as Gazebo)",
-    )
+    add_sim_fields(sim, SimWamConfig, node_name={"type": node_name})
     sim.add_argument("--duration", type=DURATION, default=None, help="stop after SECONDS")
     sim.add_argument("--address", type=address, default=None, help=ADDRESS_HELP)
     sim.set_defaults(func=run_sim_wam)
@@ -101,7 +73,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="logs (default: a temp folder)",
     )
-    up.add_argument("--seed", type=SEED, default=0, help="the demo episode (cube pick, goal)")
+    add_sim_fields(up, SimWamConfig, only=("seed",))  # the sim's episode
     up.add_argument("--tracker", default=DEFAULT_TRACKER, help="the UVS node's tracker")
     up.add_argument("--gui", action="store_true", help="the UVS node picks the task in a window")
     up.add_argument("--no-servo", dest="servo", action="store_false", help="master + sim only")
@@ -111,19 +83,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="where the UVS node's run folder goes (default: runs)",
     )
-    _real_time_flag(up)
+    add_sim_fields(up, SimWamConfig, only=("real_time",))  # the sim's
     up.add_argument("--duration", type=DURATION, default=None, help="stop after SECONDS")
     add_set(up)  # the UVS node's run configuration (checked before anything starts)
     up.set_defaults(func=run_up)
-
-
-def _real_time_flag(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--real-time",
-        action="store_true",
-        help="keep wall-clock pace, dropping camera frames that cannot be rendered in time "
-        "(default: wait for every frame, slower than real time on a loaded machine)",
-    )
 
 
 def run_sim_wam(args: argparse.Namespace) -> int:
@@ -131,41 +94,28 @@ def run_sim_wam(args: argparse.Namespace) -> int:
 
     from uvs.ros.env import check_master, init_node, use_address
     from uvs.ros.launch import use_sim_time
-    from uvs.ros.sim_wam_node import SimWamNode, simulated_wam
+    from uvs.runs.sim_side import sim_wam
 
+    config = sim_config(SimWamConfig, args)  # every input checked before anything starts
     use_address(args.address)
     check_master()
     interrupt_on_signals()
-    use_sim_time(args.sim_time)  # before this node starts: it follows its own /clock
-    rospy = init_node(args.node_name)
+    use_sim_time(config.sim_time)  # before this node starts: it follows its own /clock
+    rospy = init_node(config.node_name)
     # the real-time factor and dropped frames on the console too (rospy logs to a file)
     console = logging.StreamHandler()
     console.setFormatter(logging.Formatter("uvs ros sim-wam: %(message)s"))
     logging.getLogger("uvs.sim.pacing").setLevel(logging.INFO)
     for name in ("uvs.sim.pacing", "uvs.ros.sim_mujoco"):
         logging.getLogger(name).addHandler(console)
-    robot = ROBOTS[args.robot]()
-    if args.physics == "kinematic":
-        node = SimWamNode(robot, simulated_wam(robot), args.namespace, sim_time=args.sim_time)
-        camera = ""
-    else:
-        from uvs.ros.sim_mujoco import MujocoWamNode, mujoco_wam
-        from uvs.runs.build import demo_world
-
-        sim = mujoco_wam(*demo_world(args.seed, args.robot))
-        node = MujocoWamNode(
-            sim,
-            args.namespace,
-            args.camera_namespace,
-            args.camera_rate,
-            sim_time=args.sim_time,
-            real_time=args.real_time,
-        )
-        camera = f"; camera on {args.camera_namespace} at {args.camera_rate:g} Hz"
-    time_note = "/clock" if args.sim_time else "wall-clock stamps"
-    pace = ", real time" if args.real_time else ""
+    node = sim_wam(config)
+    camera = ""
+    if config.physics == "mujoco":
+        camera = f"; camera on {config.camera_namespace} at {config.camera_rate:g} Hz"
+    time_note = "/clock" if config.sim_time else "wall-clock stamps"
+    pace = ", real time" if config.real_time else ""
     print(
-        f"uvs ros sim-wam: {robot.name} ({args.physics}) on {args.namespace}{camera}; "
+        f"uvs ros sim-wam: {config.robot} ({config.physics}) on {config.namespace}{camera}; "
         f"{time_note}{pace}",
         flush=True,
     )
@@ -186,6 +136,7 @@ def run_up(args: argparse.Namespace) -> int:
 
     make_tracker(args.tracker)
     load_config(None, {**overrides(args), "world": "ros"})  # the UVS node's --set, checked now
+    args.sim = sim_config(SimWamConfig, args)
     if args.gui:
         check_display()
     try:
@@ -230,8 +181,7 @@ def _end_servo(system) -> bool:  # noqa: ANN001 (RosSystem)
 def _up(system, args: argparse.Namespace, deadline: float | None) -> int:  # noqa: ANN001
     system.start_master()
     print(f"uvs ros up: master {system.uri} (ROS_IP={system.address}), logs in {system.home}")
-    sim_args = ["sim-wam", "--seed", str(args.seed)] + (["--real-time"] if args.real_time else [])
-    sim = system.start_uvs("sim-wam", sim_args)
+    sim = system.start_uvs("sim-wam", ["sim-wam", *arguments(args.sim)])
     nodes = {"sim-wam": sim}
     ready = "/camera/color/image_raw"
     if args.servo:

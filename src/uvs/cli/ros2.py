@@ -22,16 +22,17 @@ import time
 from pathlib import Path
 
 from uvs.cli.options import SEED, HelpFormatter, Number, OutputPath
-from uvs.cli.ros_options import interrupt_on_signals
+from uvs.cli.ros_options import add_sim_fields, interrupt_on_signals, sim_config
+from uvs.errors import validated
 from uvs.robots import ROBOTS
 from uvs.ros2.controllers import PRESETS
 from uvs.runs.config import CONTROLLERS
+from uvs.runs.sim_side import Ros2SimConfig, arguments
 
 DURATION = Number(float, 0, 7 * 24 * 3600.0, low_open=True)  # s, at most a week
 DOMAIN = Number(int, 0, 101)
 STOP_TIMEOUT = 5.0  # s for the simulated system to stop before it is killed
 HELP = "ROS 2 nodes: a simulated ros2_control arm + RealSense, the UVS node"
-IMAGE_QOS = ("reliable", "best_effort")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -48,33 +49,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         epilog="examples:\n  uvs ros2 sim\n  uvs ros2 sim --domain 7 --duration 60",
         formatter_class=HelpFormatter,
     )
-    sim.add_argument("--robot", choices=sorted(ROBOTS), default="wam7", help="the robot")
-    sim.add_argument("--seed", type=SEED, default=0, help="the demo episode (pick, goal)")
-    sim.add_argument(
-        "--preset",
-        choices=sorted(PRESETS),
-        default=None,
-        help="controller preset (none: the robot's)",
-    )
-    sim.add_argument("--camera-namespace", default="/camera/camera", help="camera topics")
+    add_sim_fields(sim, Ros2SimConfig, preset={"choices": sorted(PRESETS)})
     sim.add_argument("--domain", type=DOMAIN, default=None, help="ROS_DOMAIN_ID")
-    sim.add_argument(
-        "--camera-rate", type=Number(float, 0, 90, low_open=True), default=30.0, help="Hz"
-    )
-    sim.add_argument(
-        "--active-controller",
-        choices=CONTROLLERS,
-        default="trajectory",
-        help="the one active controller, as ur_robot_driver runs one: commands to the other "
-        "are ignored (and counted)",
-    )
-    sim.add_argument(
-        "--image-qos",
-        choices=IMAGE_QOS,
-        default="reliable",
-        help="the images' reliability (best_effort: realsense2_camera's SENSOR_DATA profile)",
-    )
-    _pace_flags(sim)
     sim.add_argument("--duration", type=DURATION, default=None, help="stop after SECONDS")
     _ros_args(sim)
     sim.set_defaults(func=run_sim)
@@ -106,29 +82,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     up.add_argument(
         "--logs", type=OutputPath(), default=None, help="the sim's log file (none: a temp folder)"
     )
-    _pace_flags(up, sim_time=False)
+    add_sim_fields(up, Ros2SimConfig, only=("real_time",))  # the sim's
     # the graph up starts is on the simulation's time, as Gazebo's launch files set it; a lone
     # sim and servo are on wall time unless both are given --sim-time (a real arm has no /clock)
     up.set_defaults(func=run_up, simulated=True)
-
-
-def _pace_flags(parser: argparse.ArgumentParser, sim_time: bool = True) -> None:
-    """The simulation's time: its pace (and, for the sim alone, /clock; ``up`` has the servo's
-    ``--sim-time`` for both)."""
-    parser.add_argument(
-        "--real-time",
-        action="store_true",
-        help="keep wall-clock pace, dropping camera frames that cannot be rendered in time "
-        "(default: render every frame, slower than real time on a loaded machine)",
-    )
-    if sim_time:
-        parser.add_argument(
-            "--sim-time",
-            action=argparse.BooleanOptionalAction,
-            default=False,
-            help="publish /clock and stamp on it, as Gazebo (clients then need use_sim_time: "
-            "uvs ros2 servo --sim-time)",
-        )
 
 
 def _ros_args(parser: argparse.ArgumentParser) -> None:
@@ -193,32 +150,20 @@ def run_sim(args: argparse.Namespace) -> int:
     import logging
 
     from uvs.ros2.env import Graph
-    from uvs.ros2.node import lab_controllers
-    from uvs.ros2.sim_mujoco import MujocoSystem
-    from uvs.runs.build import demo_world
+    from uvs.runs.sim_side import ros2_sim
 
-    controllers = lab_controllers(args.robot, args.preset, {})
+    config = sim_config(Ros2SimConfig, args)  # every input checked before anything starts
+    controllers = config.controllers()
     interrupt_on_signals()
     logging.getLogger("uvs.sim.pacing").setLevel(logging.INFO)  # the real-time factor
-    world, task = demo_world(args.seed, args.robot)
     with Graph(args.domain, private=False, args=args.ros_args) as graph:
-        system = MujocoSystem(
-            graph.node("uvs_sim"),
-            world,
-            task,
-            controllers,
-            camera_namespace=args.camera_namespace,
-            camera_rate=args.camera_rate,
-            image_reliability=args.image_qos,
-            active=args.active_controller,
-            sim_time=args.sim_time,
-            real_time=args.real_time,
-        )
+        system = ros2_sim(config, graph.node("uvs_sim"))
         system.start()
         print(
-            f"uvs ros2 sim: {args.robot} on {controllers.joint_states}, "
-            f"{controllers.velocity_topic}, {controllers.position_topic} ({args.active_controller} "
-            f"controller active); camera on {args.camera_namespace} ({args.image_qos}; "
+            f"uvs ros2 sim: {config.robot} on {controllers.joint_states}, "
+            f"{controllers.velocity_topic}, {controllers.position_topic} "
+            f"({config.active_controller} controller active); camera on "
+            f"{config.camera_namespace} ({config.image_qos}; "
             f"ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')})",
             flush=True,
         )
@@ -261,20 +206,14 @@ def run_up(args: argparse.Namespace) -> int:
     from uvs.ros2.env import loopback_environment, private_domain, use_loopback
 
     config = _config(args)  # every input checked before anything starts
+    sim = sim_of(config, args.real_time)
     domain = private_domain() if config.ros2.domain is None else config.ros2.domain
     config = config.model_copy(update={"ros2": config.ros2.model_copy(update={"domain": domain})})
     use_loopback(domain)  # this process and the sim: a graph of uvs's own
     env = {**os.environ, **loopback_environment(domain)}
     logs = args.logs or Path(tempfile.mkdtemp(prefix="uvs-ros2-")) / "sim.log"
     logs.parent.mkdir(parents=True, exist_ok=True)
-    ros2 = config.ros2
-    argv = [sys.executable, "-m", "uvs.cli.ros2", "sim", "--robot", config.arm.robot]
-    argv += ["--seed", str(config.seed), "--camera-namespace", ros2.camera_namespace]
-    argv += ["--active-controller", ros2.controller]  # the one the servo drives
-    if ros2.preset is not None:
-        argv += ["--preset", ros2.preset]
-    argv += ["--real-time"] if args.real_time else []
-    argv += ["--sim-time" if ros2.use_sim_time else "--no-sim-time"]
+    argv = [sys.executable, "-m", "uvs.cli.ros2", "sim", *arguments(sim)]
     argv += ["--ros-args", *args.ros_args] if args.ros_args else []
     interrupt_on_signals()
     # the sim stays in this session: Linux's autogroup scheduling then shares the CPU between
@@ -297,6 +236,22 @@ def run_up(args: argparse.Namespace) -> int:
     finally:
         stop(sim)
         print(f"uvs ros2 up: sim exited ({sim.returncode})", flush=True)
+
+
+def sim_of(config, real_time: bool) -> Ros2SimConfig:  # noqa: ANN001 (RunConfig)
+    """The simulated system a run of ``config`` drives in ``up``: its robot, episode, camera
+    topics, preset and time, with the one controller the run drives active."""
+    ros2 = config.ros2
+    return validated(
+        Ros2SimConfig,
+        robot=config.arm.robot,
+        seed=config.seed,
+        preset=ros2.preset,
+        camera_namespace=ros2.camera_namespace,
+        active_controller=ros2.controller,
+        sim_time=ros2.use_sim_time,
+        real_time=real_time,
+    )
 
 
 def stop(process: subprocess.Popen) -> None:

@@ -23,11 +23,11 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from uvs.features.task import Task
-from uvs.robots import ActiveSubset
 from uvs.ros.camera_topics import FRAME_BUFFER, CameraPublisher
 from uvs.ros.sim_wam_node import SimWamNode
 from uvs.ros.task import publish_task
 from uvs.sim.mujoco.camera import OffscreenRenderer, RGBDCamera
+from uvs.sim.mujoco.driver_view import every_joint
 from uvs.sim.mujoco.world import CAMERA_SETS, MujocoArm, MujocoWorld
 
 log = logging.getLogger(__name__)
@@ -47,10 +47,7 @@ class MujocoWam:
 
 def mujoco_wam(world: MujocoWorld, task: Task) -> MujocoWam:
     """``world`` with a view of its arm with every joint active, and the ``task`` to latch."""
-    robot = world.scene.robot()
-    every_joint = ActiveSubset(robot, range(robot.dof), locked=world.scene.start)
-    arm = MujocoArm(every_joint, world.arm.controller, world.clock, steps=False)
-    return MujocoWam(world, arm, task)
+    return MujocoWam(world, every_joint(world), task)
 
 
 class _Snapshot:

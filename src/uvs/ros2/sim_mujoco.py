@@ -12,21 +12,14 @@ from __future__ import annotations
 import math
 
 from uvs.features.task import Task
-from uvs.robots import ActiveSubset
 from uvs.ros2.camera import NAMESPACE
 from uvs.ros2.controllers import Controllers
 from uvs.ros2.sim import SimControl
 from uvs.ros2.task import publish_task
-from uvs.sim.mujoco.world import CAMERA_SETS, MujocoArm, MujocoWorld
+from uvs.sim.mujoco.driver_view import every_joint
+from uvs.sim.mujoco.world import CAMERA_SETS, MujocoWorld
 
 CAMERA = CAMERA_SETS[1][0]
-
-
-def every_joint(world: MujocoWorld) -> MujocoArm:
-    """A second view of ``world``'s arm with every joint active (the world's arm steps it)."""
-    robot = world.scene.robot()
-    subset = ActiveSubset(robot, range(robot.dof), locked=world.scene.start)
-    return MujocoArm(subset, world.arm.controller, world.clock, steps=False)
 
 
 class MujocoSystem:
