@@ -36,7 +36,7 @@ from uvs.protocols import Clock
 from uvs.robots import robot
 from uvs.ros2.arm import Ros2Arm
 from uvs.ros2.camera import Ros2Camera, image_message
-from uvs.ros2.controllers import PRESETS, Controllers
+from uvs.ros2.controllers import PRESETS, Controllers, robot_preset
 from uvs.ros2.env import Graph
 from uvs.ros2.status import RunStatus
 from uvs.ros2.task import wait_for_task
@@ -45,8 +45,6 @@ from uvs.tracking import make_tracker
 log = logging.getLogger(__name__)
 
 NODE_NAME = "uvs_servo"
-# the preset a robot's name selects
-ROBOT_PRESETS = {"ur5e": "ur", "panda": "panda", "gen3": "kortex", "wam7": "wam7", "wam4": "wam4"}
 
 
 class NodeLog(logging.Handler):
@@ -124,7 +122,7 @@ def ros2_overlay(
 def lab_controllers(
     robot_name: str, preset: str | None, overrides: Mapping[str, Any]
 ) -> Controllers:
-    """The controllers of ``preset`` (None: the robot's, :data:`ROBOT_PRESETS`) with the names
+    """The controllers of ``preset`` (None: the robot's, its record's first) with the names
     ``overrides`` gives (None: the preset's); a forward position controller given instead of the
     preset's trajectory controller replaces it."""
     given = {k: v for k, v in overrides.items() if v is not None}
@@ -132,7 +130,7 @@ def lab_controllers(
         given["joints"] = tuple(given["joints"])
     if "position" in given and "trajectory" not in given:
         given["trajectory"] = None
-    return dataclasses.replace(PRESETS[preset or ROBOT_PRESETS.get(robot_name, "wam7")], **given)
+    return dataclasses.replace(PRESETS[preset or robot_preset(robot_name)], **given)
 
 
 @dataclass(frozen=True)
@@ -142,7 +140,7 @@ class Ros2Settings:
 
     robot_name: str
     joints: tuple[int, ...]  # 0-based
-    preset: str | None  # None: the robot's (ROBOT_PRESETS)
+    preset: str | None  # None: the robot's (its record's first)
     overrides: Mapping[str, Any]  # Controllers fields replacing the preset's (None: the preset's)
     interface: str  # the one controller driven: "trajectory" or "velocity"
     reach: float  # px per frame the tracker follows: the moves' pace (uvs.features.pace)
