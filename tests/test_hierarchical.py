@@ -41,6 +41,7 @@ def test_levels_are_translation_similarity_homography_on_one_template():
         "similarity",
         "homography",
     ]
+    assert [stage.robust for stage in search.stages] == [False, False, True]  # occlusion: last
     affine = make_tracker("hierarchical", ssm="affine", hierarchy=("translation",), redetect=False)
     assert [s.model.ssm.name for s in affine.tracker.search.stages] == ["translation", "affine"]
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
@@ -140,9 +140,12 @@ def _search(
     if name == "pffc":
         return Cascade([_search("pf", model, p, rng), _search("fc", model, p, rng)])
     if name == "hierarchical":
-        return hierarchical(
-            model, p.hierarchy, lambda level: _search(p.hierarchy_search, level, p, rng)
-        )
+        coarse = replace(p, robust=False)  # the lower levels (see uvs.tracking.hierarchical)
+
+        def level(level_model: Model, last: bool) -> SearchMethod:
+            return _search(p.hierarchy_search, level_model, p if last else coarse, rng)
+
+        return hierarchical(model, p.hierarchy, level)
     if name == "lmes":
         patch_model = Model(TRANSLATION, model.am, p.patch_resolution)
 

@@ -3,7 +3,9 @@ method on warps of rising DOF, translation, then similarity (or affine), then th
 each level starting from the level below's result.
 
 A low-DOF level converges from farther (fewer parameters to get wrong on a large motion); the
-next refines its result with the DOF it lacks. The last level gives the state and the score.
+next refines its result with the DOF it lacks. The last level gives the state and the score,
+and only it weighs out occluded parts: a lower level's residual always shows the DOF it lacks,
+which a robust search would take for an occluder (and search again, reweighted, for nothing).
 """
 
 from __future__ import annotations
@@ -31,10 +33,11 @@ def check_hierarchy(levels: Sequence[str]) -> tuple[str, ...]:
 
 
 def hierarchical(
-    model: Model, levels: Sequence[str], make_level: Callable[[Model], SearchMethod]
+    model: Model, levels: Sequence[str], make_level: Callable[[Model, bool], SearchMethod]
 ) -> Cascade:
-    """``make_level`` on each SSM of ``levels`` (rising DOF, all below ``model``'s), then on
-    ``model`` itself, as one cascade: each level's result starts the next."""
+    """``make_level(level_model, last)`` on each SSM of ``levels`` (rising DOF, all below
+    ``model``'s), then on ``model`` itself (``last`` True), as one cascade: each level's result
+    starts the next."""
     check_hierarchy(levels)
     if SSMS[levels[-1]].n >= model.ssm.n:
         raise ParameterError(
@@ -43,4 +46,4 @@ def hierarchical(
             f"SSMs of fewer DOF than the tracker's ssm ({model.ssm.name}: {model.ssm.n})",
         )
     below = [Model(SSMS[level], model.am, model.resolution, model.inset) for level in levels]
-    return Cascade([make_level(level) for level in [*below, model]])
+    return Cascade([*(make_level(level, False) for level in below), make_level(model, True)])
