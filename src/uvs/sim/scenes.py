@@ -5,9 +5,9 @@ The 2- and 3-DOF scenes are the seed's experiments (joints 2, 4 and joints 1, 2,
 across the camera's view mid-run (:class:`Occluder`). Targets are drawn in joint space inside
 ``target_ranges`` and projected, so every target is reachable. Every scene runs on the 7-DOF WAM
 (``robot_name``) or, when its active joints are among joints 1-4, on the 4-DOF one
-(``robot_name="wam4"``); on the UR5e, Panda and Gen3 (:func:`on_arm`) the arm's joints that play the
-WAM joints' parts move, from a start that puts the hand where the WAM's is (the arm's record's
-``scenes``).
+(``robot_name="wam4"``); on another arm (:func:`on_arm`: the UR5e, Panda, Gen3) the arm's joints
+that play the WAM joints' parts move, from a start that puts the hand where the WAM's is (the arm's
+record's ``scenes``).
 """
 
 from __future__ import annotations
