@@ -7,7 +7,7 @@ from collections.abc import Callable, Sequence
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from uvs.control.records import ExploreRecord
 from uvs.errors import ParameterError
@@ -40,6 +40,23 @@ class JacobianConfig(BaseModel):
     min_relative_norm: float = Field(
         0.02, gt=0, lt=1, description="a column weaker than this times the largest is degenerate"
     )
+    weak_relative_norm: float = Field(
+        0.1,
+        gt=0,
+        lt=1,
+        description="a kept column weaker than this times the largest is named at exploration, "
+        "with what to do (the run may stall along it)",
+    )
+
+    @model_validator(mode="after")
+    def _ordered(self) -> JacobianConfig:
+        if self.weak_relative_norm < self.min_relative_norm:
+            raise ParameterError(
+                "jacobian.weak_relative_norm",
+                self.weak_relative_norm,
+                f">= jacobian.min_relative_norm ({self.min_relative_norm})",
+            )
+        return self
 
 
 def check_room(q0: np.ndarray, arm: Arm, config: JacobianConfig) -> None:
@@ -141,3 +158,31 @@ def solvable_joints(
     used = np.ones(J.shape[1], bool)
     used[weak] = False
     return used
+
+
+def weak_joint_warning(J: np.ndarray, names: Sequence[str], config: JacobianConfig) -> str | None:
+    """What to tell the user when joints kept in the solve barely move the features: columns
+    of ``J`` under ``config.weak_relative_norm`` times the largest (and over
+    ``min_relative_norm``: weaker ones are left out). The servo can hardly correct the error
+    along such a joint and may stall (seed 4.2: the hand above the shoulder, J1's column a few %
+    of J2's, the run short of its goal until the step budget). None when every kept column is
+    strong enough."""
+    norms = np.linalg.norm(J, axis=0)
+    strongest = int(np.argmax(norms))
+    if norms[strongest] <= 0:
+        return None
+    share = norms / norms[strongest]
+    low, high = config.min_relative_norm, config.weak_relative_norm
+    weak = [j for j in range(len(norms)) if low <= share[j] < high]
+    if not weak:
+        return None
+    joints = ", ".join(names[j] for j in weak)
+    shares = ", ".join(f"{100 * share[j]:.0f} %" for j in weak)
+    moves = "barely moves" if len(weak) == 1 else "barely move"
+    return (
+        f"{joints} {moves} the tracked point: exploratory column {shares} of the strongest "
+        f"({names[strongest]}'s), so the servo can hardly correct the error along it and may "
+        "stall. The point is near the joint's axis (or moves along the line of sight): start "
+        f"where turning {joints} moves it, e.g. with the elbow bent so that the hand is not "
+        f"above the shoulder, or leave {joints} out of arm.active_joints."
+    )

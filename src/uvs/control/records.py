@@ -106,6 +106,7 @@ class ServoResult:
     initial_jacobian: np.ndarray | None = None  # the exploratory estimate (None with a model)
     exploring: bool = False  # it ended while exploring the Jacobian, before the first step
     excluded_joints: tuple[str, ...] = ()  # joints left out of the solve: they barely move y
+    warnings: tuple[str, ...] = ()  # found at exploration (a weak joint and what to do)
 
     @property
     def success(self) -> bool:

@@ -75,6 +75,7 @@ def summary_of(run: Run, result: RunResult, started: str) -> dict[str, Any]:
         "commands_checked": result.commands_checked,
         "commands_refused": result.commands_refused,
         "excluded_joints": list(servo.excluded_joints),
+        "warnings": list(servo.warnings),
         "sim_time_s" if run.world is not None else "time_s": result.clock_time,
         "seed": cfg.seed,
         "world": cfg.world,
