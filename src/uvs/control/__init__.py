@@ -1,4 +1,5 @@
-"""The UVS core: Jacobian estimation, solvers, waypoints, features and the servo loop.
+"""The UVS core: the control law (solve, limits, Broyden) apart from the one servo loop, the
+exploratory Jacobian, solvers, waypoints, a moving goal, the run's stop and pause signal, records.
 
 Knows nothing of any backend: it talks to an ``Arm`` and a ``FeatureSource``.
 """

@@ -20,6 +20,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from uvs.control.config import ServoConfig
+from uvs.control.goal import MovingGoal
 from uvs.control.jacobian import (
     DegenerateJacobianError,
     JacobianConfig,
@@ -153,15 +154,15 @@ class Servo:
 
     def _servo(self, goal: np.ndarray | FeatureSource, jacobian: np.ndarray | None) -> ServoResult:
         cfg, layout = self.config, self.layout
-        target_source = goal if hasattr(goal, "measure") else None
-        if target_source is not None:
+        moving = MovingGoal(goal, layout, cfg.target_jump) if hasattr(goal, "measure") else None
+        if moving is not None:
             goal = np.full(layout.size, np.nan)
         y, J = np.full(layout.size, np.nan), np.zeros((layout.size, len(self.arm.active_joints)))
         path, steps, outcome, detail = goal[None], 0, Outcome.STEP_BUDGET, ""
         try:
             q, y = self.arm.joint_positions(), self._measure()[0]
-            if target_source is not None:
-                goal = self._goal(target_source.measure())
+            if moving is not None:
+                goal = moving.measure()
             J = self._jacobian(q, jacobian, y.size)
             planned = waypoints(
                 cfg.trajectory,
@@ -172,29 +173,13 @@ class Servo:
                 uniformity=cfg.bezier_uniformity,
                 direction=_up_direction(layout) if cfg.bezier_turn > 0 else None,
             )
-            path, planned_goal, shown_goal, target_hidden = planned, goal, None, False
+            path, planned_goal, shown_goal = planned, goal, None
             ramp = np.linspace(0.0, 1.0, len(planned))[:, None]  # the start stays, the end follows
             index, phase, growing = 1, "waypoint", 0
             error = layout.image_error(goal - y)
             while True:
-                if target_source is not None and not target_hidden:
-                    try:
-                        seen = self._goal(target_source.measure())
-                    except FeatureLost as exc:  # e.g. the tool now hides it
-                        log.warning("target lost (%s): servoing to its last position", exc)
-                        target_hidden = True
-                    else:
-                        jump = layout.image_error(seen - goal)
-                        if cfg.target_jump is not None and jump > cfg.target_jump:
-                            log.warning(
-                                "the target jumped %.0f px (over servo.target_jump = %g): "
-                                "servoing to its last position",
-                                jump,
-                                cfg.target_jump,
-                            )
-                            target_hidden = True
-                        else:
-                            goal = seen
+                if moving is not None and not moving.hidden:
+                    goal = moving.follow(goal)
                     path = planned + ramp * (goal - planned_goal)
                 if shown_goal is None or layout.image_error(goal - shown_goal) > 1.0:
                     self._tell("on_plan", path, goal)
