@@ -27,6 +27,7 @@ from uvs.control.jacobian import (
     check_room,
     explore_jacobian,
     solvable_joints,
+    weak_joint_warning,
 )
 from uvs.control.law import ControlLaw, row_weights
 from uvs.control.records import ExploreRecord, Observer, Outcome, ServoResult, StepRecord
@@ -84,6 +85,7 @@ class Servo:
         self.observers = list(observers)
         self.jacobian_model = jacobian_model
         self.stop = stop or RunSignal()
+        self.warnings: tuple[str, ...] = ()  # found at exploration, for the result
 
     def run(
         self, goal: np.ndarray | FeatureSource, jacobian: np.ndarray | None = None
@@ -132,6 +134,10 @@ class Servo:
             try:
                 used = solvable_joints(J0, self.arm.joint_names, self.exploration.min_relative_norm)
                 self.law = dataclasses.replace(self.law, used=used)
+                warning = weak_joint_warning(J0, self.arm.joint_names, self.exploration)
+                if warning is not None:
+                    log.warning("%s", warning)
+                    self.warnings = (warning,)
             except DegenerateJacobianError as exc:
                 return self._ended_exploring(exc, goal)
         return self._servo(goal, J0)
@@ -221,6 +227,7 @@ class Servo:
             goal=goal,
             initial_jacobian=jacobian,
             excluded_joints=self._excluded(),
+            warnings=self.warnings,
         )
 
     def _excluded(self) -> tuple[str, ...]:
