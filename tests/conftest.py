@@ -95,17 +95,46 @@ def pytest_ignore_collect(collection_path: Path, config: pytest.Config) -> bool 
     return None
 
 
-# With pytest-xdist (``./dev.sh test -n auto --dist loadgroup``) a test file runs on one worker,
-# and the files that start ROS 1 nodes (rosmaster, simulated wam_nodes) all run on the same one,
-# one after the other as without workers: two MuJoCo nodes at once would starve each other.
+# With pytest-xdist (``./dev.sh test``: ``-n auto --dist loadgroup``) a group of tests (an
+# xdist_group) runs on one worker: a test file, or the files that start ROS 1 nodes (rosmaster,
+# simulated wam_nodes), which all run on the same worker one after the other as without workers
+# (two MuJoCo nodes at once would starve each other), or one ROS 2 file's own pytest process.
 ROS1_FILES = "test_ros"
+# A worker takes the next group in the collection's order when it has almost run its own: the
+# heaviest go first, so that no long group starts at the end while the other workers idle. An
+# end-to-end test (marked slow, or a ROS 2 file's process) weighs as much as this many others.
+END_TO_END_WEIGHT = 100
 
 
-def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+def _group(item: pytest.Item) -> str:
+    name = item.path.name
+    if name == ROS2_PROCESS:
+        return item.nodeid
+    return "ros1" if name.startswith(ROS1_FILES) and not is_ros2_test(name) else name
+
+
+def _weight(item: pytest.Item) -> int:
+    heavy = item.path.name == ROS2_PROCESS or item.get_closest_marker("slow") is not None
+    return END_TO_END_WEIGHT if heavy else 1
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    if hasattr(config.option, "loadscopereorder"):
+        config.option.loadscopereorder = False  # the order below, not xdist's (by test count)
+
+
+@pytest.hookimpl(trylast=True)  # after -m and -k deselected what they do
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    weights: dict[str, int] = {}  # in the order the groups come
     for item in items:
-        name = item.path.name
-        serial = name.startswith(ROS1_FILES) and not (is_ros2_test(name) or name == ROS2_PROCESS)
-        item.add_marker(pytest.mark.xdist_group("ros1" if serial else name))
+        group = _group(item)
+        item.add_marker(pytest.mark.xdist_group(group))
+        weights[group] = weights.get(group, 0) + _weight(item)
+    if hasattr(config, "workerinput"):  # an xdist worker: the heaviest groups first
+        order = {
+            group: rank for rank, group in enumerate(sorted(weights, key=weights.get, reverse=True))
+        }
+        items.sort(key=lambda item: order[_group(item)])
 
 
 @pytest.fixture(scope="session")
