@@ -8,7 +8,7 @@ Depth travels as 16UC1 millimetres (0 = no data) and is metres (NaN = no data) i
 
 from __future__ import annotations
 
-import threading
+import math
 import warnings
 from collections.abc import Callable
 from typing import Any
@@ -17,7 +17,8 @@ import numpy as np
 
 from uvs.features.live import StaleFrames, stamp_age
 from uvs.geometry import Intrinsics
-from uvs.hardware.messages import depth_metres, millimetres, same_intrinsics
+from uvs.hardware.handoff import FrameHandOff
+from uvs.hardware.messages import millimetres, same_intrinsics
 from uvs.hardware.pairing import FramePairing
 from uvs.protocols import Frame
 from uvs.ros import inputs
@@ -105,10 +106,11 @@ class RosCamera:
 
     A frame is a colour image and its depth image (:class:`~uvs.hardware.pairing.FramePairing`),
     kept (the newest, for :meth:`read`) and handed to each of ``listeners`` in the subscription's
-    thread, in order; the subscriptions keep ``buffer`` images for their callbacks, which only
-    decode and pair them. Images are kept from the first camera_info on; one whose encoding,
-    bytes or size (that of the first camera_info) are wrong is refused (:mod:`uvs.ros.inputs`),
-    as is a camera_info that differs from the first.
+    thread, in order (:class:`~uvs.hardware.handoff.FrameHandOff`); the subscriptions keep
+    ``buffer`` images for their callbacks, which only decode and pair them. Images are kept
+    from the first camera_info on; one whose encoding, bytes or size (that of the first
+    camera_info) are wrong is refused (:mod:`uvs.ros.inputs`), as is a camera_info that differs
+    from the first.
 
     A frame's age is ROS time now minus its stamp (``rospy.get_time``: simulated time on
     ``/use_sim_time``, else the system clock realsense2_camera stamps with), so every delay
@@ -130,11 +132,10 @@ class RosCamera:
         ns = namespace.rstrip("/")
         self.topic, self.stale_after = f"{ns}/{COLOR}", stale_after
         self.now: Callable[[], float] = rospy.get_time
-        self.listeners: list[Callable[[Frame], None]] = []
-        self._lock = threading.Condition()
-        self._frame: Frame | None = None
-        self._pairing = FramePairing(self._completed, depth=depth, keep=buffer)
         self.intrinsics: Intrinsics | None = None
+        self._frames = FrameHandOff(lambda: self.intrinsics)
+        self.listeners = self._frames.listeners
+        self._pairing = FramePairing(self._frames, depth=depth, keep=buffer)
         self.refused = inputs.Refusals(ns)
         images = {"queue_size": buffer, "buff_size": IMAGE_BUFFER_BYTES}
         colors = self._images(self._pairing.color, ("rgb8", "bgr8"))
@@ -143,11 +144,8 @@ class RosCamera:
         if depth:
             depths = self._images(self._pairing.depth, ("16UC1",))
             rospy.Subscriber(f"{ns}/{DEPTH}", Image, depths, **images)
-        with self._lock:
-            if not self._lock.wait_for(lambda: self._frame is not None, timeout):
-                raise StaleFrames(
-                    f"no frames on {self.topic} within {timeout} s{self.refused.note()}"
-                )
+        if self._frames.after(-math.inf, timeout) is None:
+            raise StaleFrames(f"no frames on {self.topic} within {timeout} s{self.refused.note()}")
 
     def _images(self, pair: Callable[[float, np.ndarray], None], encodings: tuple[str, ...]):  # noqa: ANN202
         def callback(msg) -> None:  # noqa: ANN001
@@ -167,29 +165,18 @@ class RosCamera:
 
         return callback
 
-    def _completed(self, stamp: float, rgb: np.ndarray, depth: np.ndarray | None) -> None:
-        metres = None if depth is None else depth_metres(depth)
-        frame = Frame(rgb=rgb, depth=metres, stamp=stamp, intrinsics=self.intrinsics)
-        with self._lock:
-            self._frame = frame
-            self._lock.notify_all()
-        for listener in tuple(self.listeners):  # one may leave meanwhile
-            listener(frame)
-
     def _on_info(self, msg) -> None:  # noqa: ANN001
         try:
             intrinsics = same_intrinsics(self.intrinsics, inputs.intrinsics(msg))
         except inputs.Refused as exc:
             self.refused(exc)
             return
-        with self._lock:
-            self.intrinsics = intrinsics
-            self._lock.notify_all()
+        self.intrinsics = intrinsics
 
     def check(self) -> None:
         """:class:`StaleFrames` if the newest frame is stamped over ``stale_after`` s ago."""
-        stamp_age(self, self._frame.stamp, self.refused.note())
+        stamp_age(self, self._frames.frame.stamp, self.refused.note())
 
     def read(self) -> Frame:
         self.check()
-        return self._frame
+        return self._frames.frame

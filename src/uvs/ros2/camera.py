@@ -10,14 +10,14 @@ RealSense); :class:`Ros2Camera` is a Camera reading them, so the real node works
 from __future__ import annotations
 
 import logging
-import threading
-from collections.abc import Callable
+import math
 from typing import Any
 
 import numpy as np
 
 from uvs.features.live import StaleFrames, stamp_age
 from uvs.geometry import Intrinsics
+from uvs.hardware.handoff import FrameHandOff
 from uvs.hardware.messages import millimetres, same_intrinsics
 from uvs.hardware.pairing import FramePairing
 from uvs.protocols import Frame
@@ -37,8 +37,6 @@ QUEUE = 60  # images a publisher keeps for its subscribers (2 s at 30 Hz)
 # starved that long loses one
 BACKLOG = 30
 RELIABILITY = ("reliable", "best_effort")
-
-FrameListener = Callable[[Frame], None]
 
 
 def seconds(stamp) -> float:  # noqa: ANN001 (builtin_interfaces/Time)
@@ -143,7 +141,8 @@ class Ros2Camera:
 
     Images are subscribed best-effort (:func:`subscription_qos`); a frame is a colour image and
     its depth image (:class:`~uvs.hardware.pairing.FramePairing`), kept (the newest, for
-    :meth:`read`) and handed to each of ``listeners`` in the subscription's thread, in order.
+    :meth:`read`) and handed to each of ``listeners`` in the subscription's thread, in order
+    (:class:`~uvs.hardware.handoff.FrameHandOff`).
     Images are taken from the first camera_info on; one whose encoding, bytes or size are wrong
     is refused, as is a camera_info that differs from the first (the newest camera_info is taken
     with each image, kept by :class:`~uvs.ros2.polled.Polled`, not decoded per message). Frames are
@@ -167,21 +166,17 @@ class Ros2Camera:
         self.node, self.topic, self.stale_after = node, f"{ns}/{COLOR}", stale_after
         self.intrinsics: Intrinsics | None = None
         self.refused = inputs.Refusals(ns)
-        self.listeners: list[FrameListener] = []
-        self._lock = threading.Condition()
-        self._frame: Frame | None = None
-        self._pairing = FramePairing(self._completed, depth=depth)
+        self._frames = FrameHandOff(lambda: self.intrinsics)
+        self.listeners = self._frames.listeners
+        self._pairing = FramePairing(self._frames, depth=depth)
         self._info = Polled(node, CameraInfo, f"{ns}/{COLOR_INFO}")
         qos = subscription_qos()
         self._subs = [node.create_subscription(Image, self.topic, self._on_color, qos)]
         if depth:
             self._subs.append(node.create_subscription(Image, f"{ns}/{DEPTH}", self._on_depth, qos))
-        with self._lock:
-            if not self._lock.wait_for(lambda: self._frame is not None, timeout):
-                self.close()
-                raise StaleFrames(
-                    f"no frames on {self.topic} within {timeout} s{self.refused.note()}"
-                )
+        if self._frames.after(-math.inf, timeout) is None:
+            self.close()
+            raise StaleFrames(f"no frames on {self.topic} within {timeout} s{self.refused.note()}")
 
     def now(self) -> float:
         """The node clock's time (s): ROS time on ``use_sim_time``, else the system clock."""
@@ -214,15 +209,6 @@ class Ros2Camera:
         if pixels is not None:
             self._pairing.depth(seconds(msg.header.stamp), pixels)
 
-    def _completed(self, stamp: float, rgb: np.ndarray, depth: np.ndarray | None) -> None:
-        metres = None if depth is None else inputs.depth_metres(depth)
-        frame = Frame(rgb=rgb, depth=metres, stamp=stamp, intrinsics=self.intrinsics)
-        with self._lock:
-            self._frame = frame
-            self._lock.notify_all()
-        for listener in tuple(self.listeners):  # one may leave meanwhile
-            listener(frame)
-
     def _take_info(self) -> None:
         """Take the newest camera_info, if one arrived since the last (refused: it differs from
         the first)."""
@@ -238,18 +224,15 @@ class Ros2Camera:
 
     def check(self) -> None:
         """:class:`StaleFrames` if the newest frame is stamped over ``stale_after`` s ago."""
-        stamp_age(self, self._frame.stamp, self.refused.note())
+        stamp_age(self, self._frames.frame.stamp, self.refused.note())
 
     def next_frame(self, after: float, timeout: float) -> Frame | None:
         """The newest frame once one is stamped after ``after``, waiting up to ``timeout`` s."""
-        with self._lock:
-            if self._lock.wait_for(lambda: self._frame.stamp > after, timeout):
-                return self._frame
-        return None
+        return self._frames.after(after, timeout)
 
     def read(self) -> Frame:
         self.check()
-        return self._frame
+        return self._frames.frame
 
     def close(self) -> None:
         for sub in self._subs:
