@@ -15,7 +15,7 @@ import dataclasses
 import tomllib
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
@@ -62,17 +62,25 @@ class ArmConfig(_Strict):
         return joints
 
 
-_Mm = Annotated[float, Field(gt=0, le=100)]
-
-
 class CcdConfig(_Strict):
     """A CCD camera (seed 4.1) by its lens and sensor, in mm: fx = f / pitch across, fy = f /
     pitch down, as many pixels as fit on the sensor. The default: a 1/3-inch sensor, 640 x 450
     pixels of 7.5 x 8 um (not square, as CCIR CCDs), a 4.8 mm lens."""
 
     focal_mm: float = Field(4.8, gt=0, le=1000, description="lens focal length (mm)")
-    sensor_mm: tuple[_Mm, _Mm] = Field((4.8, 3.6), description="sensor width, height (mm)")
-    pixel_mm: tuple[_Mm, _Mm] = Field((0.0075, 0.008), description="pixel pitch x, y (mm)")
+    sensor_mm: list[float] = Field(
+        [4.8, 3.6], min_length=2, max_length=2, description="sensor width, height (mm)"
+    )
+    pixel_mm: list[float] = Field(
+        [0.0075, 0.008], min_length=2, max_length=2, description="pixel pitch x, y (mm)"
+    )
+
+    @field_validator("sensor_mm", "pixel_mm")
+    @classmethod
+    def _positive(cls, sizes: list[float]) -> list[float]:
+        if min(sizes) <= 0 or max(sizes) > 100:
+            raise ValueError("two sizes in mm, > 0 and <= 100")
+        return sizes
 
     @model_validator(mode="after")
     def _image(self) -> CcdConfig:
@@ -102,15 +110,13 @@ class CameraConfig(_Strict):
         "two cameras); perfect-3d: the tool's exact 3-D coordinates, 1 px = 1 mm (the seed's "
         "baseline; geometric world, two views, no depth)",
     )
-    ccd: CcdConfig | None = Field(
-        None, description="the CCD camera of model ccd or pinhole+ccd; default: CcdConfig's"
-    )
+    ccd: CcdConfig = CcdConfig()  # the CCD camera of model ccd and pinhole+ccd
 
     def intrinsics(self, count: int) -> list[Intrinsics] | None:
         """The ``count`` cameras' intrinsics, left first, for a ccd model (None: the scene's)."""
         if "ccd" not in self.model:
             return None
-        ccd = (self.ccd or CcdConfig()).intrinsics()
+        ccd = self.ccd.intrinsics()
         return [REALSENSE_640, ccd] if self.model == "pinhole+ccd" else [ccd] * count
 
     pixel_noise: float = Field(0.5, ge=0, le=20, description="privileged/geometric source (px)")
@@ -342,7 +348,7 @@ class RunConfig(_Strict):
             )
         if model == "pinhole+ccd" and self.camera_count != 2:
             raise ParameterError("cameras.count", self.camera_count, "2 with pinhole+ccd")
-        if self.cameras.ccd is not None and "ccd" not in model:
+        if self.cameras.ccd != CcdConfig() and "ccd" not in model:
             raise ParameterError(
                 "cameras.ccd", self.cameras.ccd.model_dump(), "none unless cameras.model has ccd"
             )
