@@ -13,8 +13,9 @@ methods). Every reading and every command passes it:
   on a worker thread, so a hung driver cannot hang the run);
 - velocity commands: finite, under every joint's speed limit, not leaving the joint limits within
   their duration ``T``, and each one expires ``T + command_grace`` after it was sent: the
-  supervisor then stops the driver itself (on the simulated clock's ticks, or a wall-clock timer
-  thread), so a stalled servo thread cannot keep the arm moving.
+  supervisor then stops the driver itself (on the simulated clock's ticks, or a timer thread
+  that waits on the arm's clock: the wall clock, or a followed simulation's time, which may run
+  far slower), so a stalled servo thread cannot keep the arm moving.
 
 A refused reading or command raises :class:`SafetyFault` (a :class:`~uvs.errors.Fault`: the loop
 ends the run with its message and the arm stopped); nothing refused reaches the driver. The loop
@@ -32,6 +33,7 @@ import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -45,6 +47,7 @@ log = logging.getLogger(__name__)
 # A joint reading must change once the commands since it last changed moved a joint this far (rad):
 # far above any encoder's resolution.
 FROZEN_TRAVEL = 0.01
+EXPIRY_POLL = 0.005  # s of wall time between two looks of an expiry timer at the arm's clock
 
 
 class SafetyFault(Fault):
@@ -88,7 +91,7 @@ class SafeArm:
         self._velocity: tuple[np.ndarray, float] | None = None  # (qdot, expiry) while it runs
         self._travel_at_change = self.travel.copy()  # ``travel`` when the reading last changed
         self._generation = 0
-        self._timer: threading.Timer | None = None
+        self._timer: _Expiry | None = None
         self._simulated = hasattr(self.clock, "tick")  # the clock advances on this thread
         if self._simulated and hasattr(self.clock, "subscribe"):
             self.clock.subscribe(self._on_tick)
@@ -218,9 +221,8 @@ class SafeArm:
             self._log(Command(now, "velocity", qdot.copy(), expiry))
             self._driver.command_velocity(qdot)
             if not self._simulated:
-                self._timer = threading.Timer(expiry - now, self._expire, (self._generation,))
-                self._timer.daemon = True
-                self._timer.start()
+                generation = self._generation
+                self._timer = _Expiry(self.clock, expiry, lambda: self._expire(generation))
         return qdot.copy()
 
     def stop(self) -> None:
@@ -311,3 +313,27 @@ class SafeArm:
             self.clock.sleep(min(0.01, remaining))
         if failure:
             raise failure[0]
+
+
+class _Expiry(threading.Thread):
+    """Calls ``expire`` once ``clock`` reaches ``at`` unless cancelled first; a clock that fails
+    (a followed simulation's ``check``: dead or hung) expires it at once."""
+
+    def __init__(self, clock: Any, at: float, expire: Callable[[], None]) -> None:
+        super().__init__(name="uvs-expiry", daemon=True)
+        self._now = getattr(clock, "check", clock.now)
+        self._at, self._expire = at, expire
+        self._cancelled = threading.Event()
+        self.start()
+
+    def cancel(self) -> None:
+        self._cancelled.set()
+
+    def run(self) -> None:
+        try:
+            while not self._cancelled.is_set() and self._now() < self._at:
+                self._cancelled.wait(EXPIRY_POLL)
+        except Exception:  # the clock failed: stop the arm now
+            log.debug("the arm's clock failed while a velocity command ran", exc_info=True)
+        if not self._cancelled.is_set():
+            self._expire()
