@@ -318,7 +318,7 @@ def test_status_topic_and_the_stop_and_pause_services(graph: Graph) -> None:
 def test_the_overlay_publisher_drops_a_frame_after_its_close(graph: Graph) -> None:
     """The tracking thread may hand over a frame while the run closes: it is dropped."""
     from uvs.features.layout import FeatureLayout
-    from uvs.ros2.node import ros2_overlay
+    from uvs.ros2.overlay_topic import ros2_overlay
 
     frames = ros2_overlay(graph.node("overlay_close"), FeatureLayout.points([(4, 4)]))
     frames.close()

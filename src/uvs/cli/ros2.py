@@ -185,7 +185,7 @@ def serve(config, ros_args: list[str]) -> int:  # noqa: ANN001 (RunConfig)
     """Connect to the arm and camera, run the servo recorded to its run folder (as
     ``uvs ros servo``'s) with the overlay on ROS 2, print how it ended; 0 when it reached."""
     from uvs.cli import ros_servo
-    from uvs.ros2.node import ros2_overlay
+    from uvs.ros2.overlay_topic import ros2_overlay
     from uvs.ros2.status import status_of
 
     return ros_servo.serve(

@@ -17,17 +17,13 @@ import numpy as np
 
 from uvs.features.live import StaleFrames, stamp_age
 from uvs.geometry import Intrinsics
+from uvs.hardware.frame_topics import COLOR, COLOR_INFO, DEPTH, FramePublisher
 from uvs.hardware.handoff import FrameHandOff
-from uvs.hardware.messages import millimetres, same_intrinsics
+from uvs.hardware.messages import same_intrinsics
 from uvs.hardware.pairing import FramePairing
 from uvs.protocols import Frame
 from uvs.ros import inputs
 from uvs.ros.env import import_ros
-
-COLOR = "color/image_raw"
-COLOR_INFO = "color/camera_info"
-DEPTH = "aligned_depth_to_color/image_raw"
-DEPTH_INFO = "aligned_depth_to_color/camera_info"
 
 FRAME_BUFFER = 60  # frames kept on both ends of an image topic (2 s at 30 Hz)
 
@@ -61,8 +57,9 @@ def camera_info(intrinsics: Intrinsics, stamp, frame_id: str):  # noqa: ANN001, 
     return msg
 
 
-class CameraPublisher:
-    """Publishes frames on ``namespace``/{color,aligned_depth_to_color}/{image_raw,camera_info}.
+class CameraPublisher(FramePublisher):
+    """Publishes frames on ``namespace``/{color,aligned_depth_to_color}/{image_raw,camera_info}
+    (:class:`~uvs.hardware.frame_topics.FramePublisher`).
 
     Images queue up to ``queue`` frames (as many as a RosCamera keeps by default: a publisher
     thread starved on a loaded machine delays frames rather than dropping them, so the tracker
@@ -74,30 +71,28 @@ class CameraPublisher:
     def __init__(
         self, namespace: str = "/camera", frame_id: str = "camera", queue: int | None = FRAME_BUFFER
     ) -> None:
-        rospy = self._rospy = import_ros("rospy")
+        self._rospy, self._queue = import_ros("rospy"), queue
+        super().__init__(namespace, frame_id)
+
+    def _advertise(self, topic: str, image: bool) -> Any:
         from sensor_msgs.msg import CameraInfo, Image
 
-        ns = namespace.rstrip("/")
-        self.frame_id = frame_id
+        if not image:
+            return self._rospy.Publisher(topic, CameraInfo, queue_size=1)
         with warnings.catch_warnings():  # rospy warns of synchronous publication
             warnings.simplefilter("ignore", SyntaxWarning)
-            self._color = rospy.Publisher(f"{ns}/{COLOR}", Image, queue_size=queue)
-            self._depth = rospy.Publisher(f"{ns}/{DEPTH}", Image, queue_size=queue)
-        self._color_info = rospy.Publisher(f"{ns}/{COLOR_INFO}", CameraInfo, queue_size=1)
-        self._depth_info = rospy.Publisher(f"{ns}/{DEPTH_INFO}", CameraInfo, queue_size=1)
+            return self._rospy.Publisher(topic, Image, queue_size=self._queue)
 
-    def publish(self, frame: Frame, stamp: float | None = None) -> None:
-        """Publish ``frame`` stamped ``stamp`` s of ROS time (None: now), e.g. the simulated
-        instant it shows."""
-        rospy = self._rospy
-        stamp = rospy.Time.now() if stamp is None else rospy.Time.from_sec(stamp)
-        info = camera_info(frame.intrinsics, stamp, self.frame_id)
-        if frame.depth is not None:  # depth first: the colour image's arrival is the frame's
-            mm = millimetres(frame.depth)
-            self._depth.publish(image_message(mm, "16UC1", stamp, self.frame_id))
-            self._depth_info.publish(info)
-        self._color.publish(image_message(frame.rgb, "rgb8", stamp, self.frame_id))
-        self._color_info.publish(info)
+    def _header(self, stamp: float | None) -> tuple[Any, float]:
+        Time = self._rospy.Time
+        when = Time.now() if stamp is None else Time.from_sec(stamp)
+        return when, when.to_sec()
+
+    def _image(self, array: np.ndarray, encoding: str, header: Any) -> Any:
+        return image_message(array, encoding, header, self.frame_id)
+
+    def _info(self, intrinsics: Intrinsics, header: Any) -> Any:
+        return camera_info(intrinsics, header, self.frame_id)
 
 
 class RosCamera:

@@ -17,8 +17,9 @@ import numpy as np
 
 from uvs.features.live import StaleFrames, stamp_age
 from uvs.geometry import Intrinsics
+from uvs.hardware.frame_topics import COLOR, COLOR_INFO, DEPTH, FramePublisher
 from uvs.hardware.handoff import FrameHandOff
-from uvs.hardware.messages import millimetres, same_intrinsics
+from uvs.hardware.messages import same_intrinsics
 from uvs.hardware.pairing import FramePairing
 from uvs.protocols import Frame
 from uvs.ros2 import inputs
@@ -29,8 +30,6 @@ __all__ = ["CameraPublisher", "Ros2Camera", "StaleFrames"]
 log = logging.getLogger(__name__)
 
 NAMESPACE = "/camera/camera"
-COLOR, COLOR_INFO = "color/image_raw", "color/camera_info"
-DEPTH, DEPTH_INFO = "aligned_depth_to_color/image_raw", "aligned_depth_to_color/camera_info"
 QUEUE = 60  # images a publisher keeps for its subscribers (2 s at 30 Hz)
 # images a subscriber keeps (1 s at 30 Hz) for its callback, which only decodes, pairs and hands
 # them on (uvs.features.live tracks them in a thread of its own): only a subscription thread
@@ -91,10 +90,11 @@ def subscription_qos() -> Any:
     return QoSProfile(depth=BACKLOG, reliability=ReliabilityPolicy.BEST_EFFORT)
 
 
-class CameraPublisher:
-    """Publishes frames on ``namespace``/{color,aligned_depth_to_color}/{image_raw,camera_info},
-    stamped with the node's clock at publication or the stamp given; images ``reliability``
-    (:func:`image_qos`), camera_info reliable."""
+class CameraPublisher(FramePublisher):
+    """Publishes frames on ``namespace``/{color,aligned_depth_to_color}/{image_raw,camera_info}
+    (:class:`~uvs.hardware.frame_topics.FramePublisher`), stamped with the node's clock at
+    publication or the stamp given; images ``reliability`` (:func:`image_qos`), camera_info
+    reliable."""
 
     def __init__(
         self,
@@ -104,19 +104,17 @@ class CameraPublisher:
         *,
         reliability: str = "reliable",
     ) -> None:
+        self.node, self._images = node, image_qos(reliability)
+        super().__init__(namespace, frame_id)
+
+    def _advertise(self, topic: str, image: bool) -> Any:
         from sensor_msgs.msg import CameraInfo, Image
 
-        ns = namespace.rstrip("/")
-        self.node, self.frame_id = node, frame_id
-        images = image_qos(reliability)
-        self._color = node.create_publisher(Image, f"{ns}/{COLOR}", images)
-        self._color_info = node.create_publisher(CameraInfo, f"{ns}/{COLOR_INFO}", QUEUE)
-        self._depth = node.create_publisher(Image, f"{ns}/{DEPTH}", images)
-        self._depth_info = node.create_publisher(CameraInfo, f"{ns}/{DEPTH_INFO}", QUEUE)
+        if image:
+            return self.node.create_publisher(Image, topic, self._images)
+        return self.node.create_publisher(CameraInfo, topic, QUEUE)
 
-    def publish(self, frame: Frame, stamp: float | None = None) -> float:
-        """Publish ``frame`` stamped ``stamp`` s of ROS time (None: the node's clock now, e.g.
-        the simulated instant it shows); returns the stamp (s)."""
+    def _header(self, stamp: float | None) -> tuple[Any, float]:
         from builtin_interfaces.msg import Time
         from std_msgs.msg import Header
 
@@ -125,14 +123,13 @@ class CameraPublisher:
         else:
             ns = round(stamp * 1e9)
             when = Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
-        header = Header(stamp=when, frame_id=self.frame_id)
-        info = camera_info(frame.intrinsics, header)
-        if frame.depth is not None:  # depth first: a colour image completes a frame
-            self._depth_info.publish(info)
-            self._depth.publish(image_message(millimetres(frame.depth), "16UC1", header))
-        self._color_info.publish(info)
-        self._color.publish(image_message(frame.rgb, "rgb8", header))
-        return seconds(header.stamp)
+        return Header(stamp=when, frame_id=self.frame_id), seconds(when)
+
+    def _image(self, array: np.ndarray, encoding: str, header: Any) -> Any:
+        return image_message(array, encoding, header)
+
+    def _info(self, intrinsics: Intrinsics, header: Any) -> Any:
+        return camera_info(intrinsics, header)
 
 
 class Ros2Camera:

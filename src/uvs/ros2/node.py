@@ -6,8 +6,8 @@ Every frame is tracked in order (:class:`~uvs.features.live.LiveFeatures`). The 
 ``uvs_servo`` is the UVS node's own: uvs's log records go through its logger (console, log file,
 ``/rosout``; :func:`log_to_node`), it declares the run configuration as its parameters
 (:mod:`uvs.ros2.params`), publishes the run's status and serves stop and pause
-(:mod:`uvs.ros2.status`) and the annotated overlay (:func:`ros2_overlay`). With ``gui`` the user
-picks the task in the task window on the camera, which then shows the run
+(:mod:`uvs.ros2.status`) and the annotated overlay (:mod:`uvs.ros2.overlay_topic`). With ``gui``
+the user picks the task in the task window on the camera, which then shows the run
 (:class:`~uvs.interface.gui_run.GuiRun`, as the ROS 1 node's). Every ROS 2 failure is a
 :class:`~uvs.errors.Fault`: during a run it ends the run with its reason, the arm stopped.
 """
@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-import threading
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -31,11 +30,10 @@ from uvs.features.pace import Governor, PacedArm
 from uvs.features.task import Task
 from uvs.features.tracked import TrackedFeatures
 from uvs.interface.gui_run import GuiRun, pick_task
-from uvs.interface.overlay_frames import FRAME_ID, OVERLAY_TOPIC, OverlayFrames
 from uvs.protocols import Clock
 from uvs.robots import robot
 from uvs.ros2.arm import Ros2Arm
-from uvs.ros2.camera import Ros2Camera, image_message
+from uvs.ros2.camera import Ros2Camera
 from uvs.ros2.controllers import PRESETS, Controllers, robot_preset
 from uvs.ros2.env import Graph
 from uvs.ros2.status import RunStatus
@@ -86,37 +84,6 @@ def log_to_node(node, name: str = "uvs") -> Callable[[], None]:  # noqa: ANN001
         logger.propagate = propagate
 
     return undo
-
-
-def ros2_overlay(
-    node,  # noqa: ANN001 (rclpy Node)
-    layout: FeatureLayout,
-    goal: np.ndarray | None = None,
-    topic: str = OVERLAY_TOPIC,
-) -> OverlayFrames:
-    """:class:`OverlayFrames` published by ``node`` on ``topic`` (sensor_msgs/Image, rgb8),
-    stamped as the camera frame. A frame the tracking thread hands over after the close is
-    dropped (publishing on the destroyed publisher raised ``InvalidHandle`` at shutdown)."""
-    from rclpy.time import Time
-    from sensor_msgs.msg import Image
-    from std_msgs.msg import Header
-
-    pub = node.create_publisher(Image, topic, 2)
-    lock, open_ = threading.Lock(), [True]  # one publication or the close at a time
-
-    def publish(image: np.ndarray, stamp: float) -> None:
-        header = Header(stamp=Time(seconds=stamp).to_msg(), frame_id=FRAME_ID)
-        message = image_message(image, "rgb8", header)
-        with lock:
-            if open_[0]:
-                pub.publish(message)
-
-    def close() -> None:
-        with lock:
-            open_[0] = False
-            node.destroy_publisher(pub)
-
-    return OverlayFrames(layout, publish, goal, close)
 
 
 def lab_controllers(
