@@ -8,6 +8,7 @@ import pytest
 
 from uvs.errors import ConfigError, ParameterError
 from uvs.geometry.camera import Intrinsics, PinholeCamera
+from uvs.runs.build import build
 from uvs.runs.config import load_config
 from uvs.sim.scenes import REALSENSE_640
 
@@ -87,3 +88,35 @@ def test_the_configuration_gives_the_seed_pair():
 def test_bad_ccd_configurations_are_refused(overrides, field):
     with pytest.raises(ConfigError, match=field):
         load_config(overrides=overrides)
+
+
+def test_the_geometric_world_sees_through_the_ccd_as_by_hand():
+    """The seed's pair on the geometric world: the left camera the RealSense-like pinhole, the
+    right the CCD; the marker's features (no noise) are its projections computed by hand."""
+    ccd = {"focal_mm": FOCAL, "sensor_mm": list(SENSOR), "pixel_mm": list(PITCH)}
+    config = load_config(
+        overrides={
+            "world": "geometric",
+            "scene": "3dof",
+            "cameras": {"model": "pinhole+ccd", "ccd": ccd, "pixel_noise": 0.0},
+        }
+    )
+    with build(config) as built:
+        sensor = built.world.sensor
+        left, right = sensor.cameras
+        assert left.intrinsics == REALSENSE_640
+        assert (right.width, right.height) == (738, 576)
+        X = sensor.observed_point()
+        y = sensor.measure()
+        np.testing.assert_allclose(y[2:], by_hand(right.R @ (X - right.C)), atol=1e-9)
+        k = REALSENSE_640
+        x, y_, z = left.R @ (X - left.C)
+        np.testing.assert_allclose(y[:2], [k.fx * x / z + k.cx, k.fy * y_ / z + k.cy], atol=1e-9)
+
+
+def test_the_seed_pair_servos_to_its_goal():
+    config = load_config(
+        overrides={"world": "geometric", "scene": "3dof", "cameras": {"model": "pinhole+ccd"}}
+    )
+    with build(config) as built:
+        assert built.execute([]).success

@@ -104,6 +104,7 @@ def test_experiment_json_rows(capsys: pytest.CaptureFixture) -> None:
         "1 camera (u,v)",
         "1 RGB-D camera (u,v,z)",
         "2 cameras (u,v)x2",
+        "pinhole + CCD (u,v)x2",
         "perfect 3-D (x,y,z), UVS",
         "perfect 3-D (x,y,z), true Jacobian",
     ]

@@ -169,7 +169,7 @@ def test_an_experiment_resumed_prints_the_same_table(
     argv = ["experiment", "cameras", "--episodes", "2", "--workers", "1", "--json"]
     assert main([*argv, "--results", str(results)]) == 0
     table = capsys.readouterr().out
-    assert len(results.read_text().splitlines()) == 5 * 2  # five sensing rows
+    assert len(results.read_text().splitlines()) == 6 * 2  # six sensing rows
     monkeypatch.setattr(executor_module, "run_task", pytest.fail)  # nothing left to run
     assert main([*argv, "--results", str(results), "--resume"]) == 0
     assert capsys.readouterr().out == table

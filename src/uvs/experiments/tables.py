@@ -73,6 +73,9 @@ def _cameras(world: str) -> Iterator[Variant]:
         yield Variant({"sensing": name}, {"cameras": {"count": cameras, "depth": depth}})
     if world != "geometric":
         return
+    # the seed's pair (seed 4.1): the left camera a pinhole, the right a CCD (cameras.ccd)
+    pair = {"count": 2, "depth": False, "model": "pinhole+ccd"}
+    yield Variant({"sensing": "pinhole + CCD (u,v)x2"}, {"cameras": pair})
     # the seed's baseline: the tool's exact 3-D coordinates (1 px = 1 mm, no noise)
     perfect = {"count": 2, "depth": False, "model": "perfect-3d", "pixel_noise": 0.0}
     for model_based, name in ((False, "UVS"), (True, "true Jacobian")):
@@ -121,8 +124,8 @@ def _solvers(_world: str) -> Iterator[Variant]:
 
 EXPERIMENTS: dict[str, tuple[str, Callable[[str], Iterator[Variant]], tuple[str, ...]]] = {
     "cameras": (
-        "one camera vs two, and perfect 3-D coordinates, for the 3-DOF arm (end: the tool's 3-D "
-        "distance to its goal pose)",
+        "one camera vs two, the seed's pinhole + CCD pair, and perfect 3-D coordinates, for the "
+        "3-DOF arm (end: the tool's 3-D distance to its goal pose)",
         _cameras,
         ("success", "median_steps", "p90_steps", "median_error_px", "median_end_mm"),
     ),
