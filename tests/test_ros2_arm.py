@@ -218,7 +218,9 @@ def test_a_trajectory_move_takes_the_time_the_speed_sets(graph: Graph) -> None:
         idx = list(JOINTS)
         errors = [(t, np.max(abs(q[idx] - target))) for t, q in trace.samples if t > start]
         arrived = next(t for t, e in errors if e < 1e-6)
-        assert planned - 0.01 < arrived - start < planned + LATE
+        # timed from its stamp on the wall clock (this lab is not on /clock), which the
+        # simulation's may lag under load: on the simulation's clock it may come that much early
+        assert planned - LATE < arrived - start < planned + LATE
 
 
 @pytest.mark.parametrize("interface", ["trajectory", "velocity"])
@@ -230,9 +232,10 @@ def test_a_watch_that_fails_mid_move_brings_the_arm_to_rest_at_once(
     it, far short of the target, on the simulation's clock."""
     lost = threading.Event()
 
-    def camera() -> None:
+    def camera(_stopping: float) -> float:
         if lost.is_set():
             raise StaleFrames("the camera's newest frame is 0.60 s old (limit 0.5 s)")
+        return np.inf
 
     name = f"watched_{interface}"
     with lab(graph, interface, interface, name) as (_sim, trace, arm):

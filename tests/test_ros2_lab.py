@@ -16,7 +16,8 @@ from cpu_load import cpu_hogs
 from ros2_graph import private_graph, wait
 
 try:
-    from builtin_interfaces.msg import Duration
+    from builtin_interfaces.msg import Duration, Time
+    from rclpy.parameter import Parameter
     from sensor_msgs.msg import Image, JointState
     from std_msgs.msg import Bool, Float64MultiArray
     from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
@@ -26,7 +27,12 @@ except ImportError as exc:  # pragma: no cover - depends on the machine
 from test_ros2 import WAM
 
 from uvs.clock import SimClock
+from uvs.features.live import StaleFrames
+from uvs.geometry import Intrinsics
+from uvs.protocols import Frame
 from uvs.robots import ActiveSubset, robot
+from uvs.ros2.arm import Ros2Arm
+from uvs.ros2.camera import Ros2Camera
 from uvs.ros2.controllers import preset
 from uvs.ros2.env import Graph
 from uvs.ros2.sim import SimControl
@@ -110,6 +116,11 @@ def point(t: float, q: np.ndarray, v: np.ndarray | None = None) -> JointTrajecto
     return p
 
 
+def time_msg(t: float) -> Time:
+    sec, nanosec = divmod(round(t * 1e9), 1_000_000_000)
+    return Time(sec=sec, nanosec=nanosec)
+
+
 def trajectory(*points: JointTrajectoryPoint, names: list[str] = NAMES) -> JointTrajectory:
     return JointTrajectory(joint_names=names, points=list(points))
 
@@ -181,6 +192,41 @@ def test_a_new_trajectory_replaces_the_running_one_from_where_the_arm_is(
     np.testing.assert_allclose(arm.at(t1 + 0.5), expected, atol=2e-3)
     np.testing.assert_allclose(arm.joint_positions(), other, atol=1e-9)
     assert max(q[0] for _, q in arm.trace) < far[0] - 0.1
+
+
+def test_a_trajectory_starts_at_its_stamp_and_one_that_ended_before_it_arrived_is_refused(
+    graph: Graph,
+) -> None:
+    """As the joint_trajectory_controller, on the lab's /clock: a 1 s trajectory stamped 0.4 s
+    before it is sent reaches its goal 1 s after its stamp, whenever it arrived (from the arm's
+    state then to the goal in what is left); one stamped 2 s ago is refused."""
+    arm = Traced(SimArm(ActiveSubset(WAM, range(WAM.dof), locked=home()), home(), SimClock()))
+    sim = SimControl(graph.node("lab_stamped"), arm, preset("wam7"), sim_time=True)
+    sim.start()
+    try:
+        q0 = arm.joint_positions()
+        goal = q0 + np.array([0.2, 0, 0, 0.1, 0, 0, 0])
+        pub = publisher(graph, JointTrajectory, TRAJECTORY)
+        arm.until(2.5)  # a clock with 2 s behind it
+        sent = arm.clock.now()
+        msg = trajectory(point(1.0, goal, 0 * goal))
+        msg.header.stamp = time_msg(sent - 0.4)
+        pub.publish(msg)
+        assert wait(lambda: arm.follows, 10.0)
+        (arrived,) = arm.follows
+        end = sent - 0.4 + 1.0
+        arm.until(max(end, arrived) + 0.5)
+        if arrived < end - 0.1:  # it arrived in time to be seen moving
+            assert np.max(np.abs(arm.at(end - 0.1) - goal)) > 1e-3
+        np.testing.assert_allclose(arm.at(max(end, arrived) + arm.clock.period), goal, atol=1e-9)
+        old = trajectory(point(1.0, q0, 0 * q0))
+        old.header.stamp = time_msg(arm.clock.now() - 2.0)
+        pub.publish(old)
+        assert wait(lambda: sim.refused.count == 1, 10.0)
+        assert "ends in the past" in sim.refused.last
+        assert len(arm.follows) == 1
+    finally:
+        sim.close()
 
 
 def test_an_empty_trajectory_is_refused_and_the_running_one_goes_on(lab, graph: Graph) -> None:
@@ -284,6 +330,70 @@ def test_joint_states_carry_the_tf_prefix_in_sorted_order(graph: Graph) -> None:
     finally:
         sim.close()
     assert list(states[-1].name) == sorted(names)
+
+
+class Blank:
+    """A camera of grey frames stamped with the simulation's time (the instant they show)."""
+
+    intrinsics = Intrinsics(40.0, 40.0, 16.0, 12.0, 32, 24)
+
+    def __init__(self, clock: SimClock):
+        self.clock = clock
+
+    def read(self) -> Frame:
+        rgb = np.full((24, 32, 3), 128, np.uint8)
+        return Frame(rgb=rgb, depth=None, stamp=self.clock.now(), intrinsics=self.intrinsics)
+
+
+@pytest.mark.parametrize("interface", ["trajectory", "velocity"])
+def test_a_lost_camera_has_the_arm_at_rest_by_the_limit_and_a_period_under_load(
+    graph: Graph, interface: str
+) -> None:
+    """Two CPU hogs beside it, the lab on its own /clock, the client on it: a velocity holds and
+    the camera is unplugged; from the last frame's stamp the arm is at rest (its true positions,
+    every tick) within ``stale_after`` + one control period, through either controller, and no
+    command is taken after."""
+    arm = Traced(SimArm(ActiveSubset(WAM, range(WAM.dof), locked=home()), home(), SimClock()))
+    stamps: list[float] = []
+    sim = SimControl(
+        graph.node(f"lab_loss_{interface}"),
+        arm,
+        preset("wam7"),
+        camera=lambda: Blank(arm.clock),
+        active=interface,
+        sim_time=True,
+    )
+    sim.on_frame.append(lambda frame: stamps.append(frame.stamp))
+    nodes = [graph.node(f"loss_{kind}_{interface}") for kind in ("camera", "arm")]
+    for node in nodes:  # on the lab's /clock
+        node.set_parameters([Parameter("use_sim_time", Parameter.Type.BOOL, True)])
+    sim.start()
+    with cpu_hogs():
+        try:
+            camera = Ros2Camera(nodes[0], depth=False, timeout=30.0)
+            client = Ros2Arm(
+                nodes[1], WAM, (0, 1, 3), preset("wam7"), interface=interface,
+                connect_timeout=30.0,
+            )  # fmt: skip
+            try:
+                client.watches.append(camera.check)
+                client.command_velocity(np.array([0.2, 0.0, -0.1]))
+                arm.until(arm.clock.now() + 1.0)
+                sim.camera_on.clear()  # unplugged
+                assert wait(lambda: stamps and arm.clock.now() > stamps[-1] + 2.0, 60.0)
+                with pytest.raises(StaleFrames, match="limit 0.5 s"):
+                    client.command_velocity(np.array([0.2, 0.0, -0.1]))
+            finally:
+                client.close()
+                camera.close()
+        finally:
+            sim.close()
+    last, times = stamps[-1], [t for t, _ in arm.trace]
+    qs = [q for _, q in arm.trace]
+    moved = [t for t, q, p in zip(times[1:], qs[1:], qs[:-1], strict=True) if np.any(q != p)]
+    assert moved[-1] > last  # it was moving when the camera went
+    limit = camera.stale_after + 1.0 / client.rate
+    assert moved[-1] - last <= limit, f"at rest {moved[-1] - last:.3f} s after the last frame"
 
 
 @pytest.fixture

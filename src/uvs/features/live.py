@@ -61,13 +61,15 @@ class LiveCamera(Protocol):
         ...
 
 
-def stamp_age(camera: LiveCamera, stamp: float, refused: str = "") -> float:
-    """How long ago ``stamp`` was on ``camera``'s clock; :class:`StaleFrames` over its limit."""
+def stamp_age(camera: LiveCamera, stamp: float, refused: str = "", ahead: float = 0.0) -> float:
+    """How long ago ``stamp`` was on ``camera``'s clock; :class:`StaleFrames` over its limit,
+    or ``ahead`` s before it (the time an arm takes to come to rest: at rest by the limit)."""
     age = camera.now() - stamp
-    if age > camera.stale_after:
+    if age + ahead > camera.stale_after:
+        stopping = f", less the {ahead:.2f} s the arm takes to stop" if ahead else ""
         raise StaleFrames(
             f"the newest frame on {camera.topic} is {age:.2f} s old "
-            f"(limit {camera.stale_after} s){refused}"
+            f"(limit {camera.stale_after} s{stopping}){refused}"
         )
     return age
 

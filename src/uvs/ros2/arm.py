@@ -15,9 +15,10 @@ process Python under the GIL, which the servo thread's wake-ups then wait on). A
 is not there (nothing subscribes to its topic) or does not bring a move to its target (loaded
 but inactive: exploration moves before any velocity step) is a :class:`DriverFault` naming it
 and the command that activates it. :attr:`Ros2Arm.watches` (the UVS node adds its camera's
-staleness) run while a move settles and on every stream tick: the first Fault brings the arm to
-rest at once, so a camera lost during a long exploratory move stops it within a tick, not at the
-move's end. Every wait is bounded; every failure is a :class:`~uvs.errors.Fault`.
+staleness) run before every command, while a move settles and on every stream tick, given the
+arm's :attr:`~Ros2Arm.stopping` time: the first Fault brings the arm to rest at once, so a camera
+lost during a long exploratory move stops it within a tick, and at rest by its staleness limit,
+not at the move's end. Every wait is bounded; every failure is a :class:`~uvs.errors.Fault`.
 
 Joint states (``controllers.joint_states``, picked by name, in any order; other joints ignored)
 are the newest received (:class:`~uvs.ros2.polled.Polled`); their age counts from their
@@ -47,6 +48,7 @@ from uvs.robots import RobotDescription
 from uvs.ros2 import inputs, segments
 from uvs.ros2.controllers import Controllers, activation
 from uvs.ros2.polled import Polled
+from uvs.safety.config import STALE_AFTER
 
 log = logging.getLogger(__name__)
 
@@ -56,6 +58,9 @@ STILL = 1e-2  # rad/s: ... and with joints slower than this
 SETTLE_MARGIN = (2.0, 3.0)  # a move must settle within factor x its planned time + s
 LEAD = 0.05  # s: the most a state is moved on by its age to where the arm is now
 MIN_MOVE_TIME = 0.2  # s: the shortest move planned
+# s of delays zeros to a velocity controller allow for: a stream tick late, the graph's clock
+# and the zeros' flight (0.05-0.1 s seen beside two CPU hogs on 2 cores)
+DELAY = 0.1
 
 
 def move_time(delta: np.ndarray, velocity: np.ndarray, speed: float) -> float:
@@ -81,7 +86,7 @@ class Ros2Arm:
         *,
         interface: str = "trajectory",
         rate: float = 50.0,
-        stale_after: float = 0.5,
+        stale_after: float = STALE_AFTER,
         connect_timeout: float = 5.0,
         speed: float = 0.5,
     ) -> None:
@@ -138,9 +143,16 @@ class Ros2Arm:
         self._sent = np.zeros(self.dof)  # velocity interface: the last velocity sent
         self._moving = False  # trajectory interface: a move may be under way
         self._failure: DriverFault | None = None  # a move's (velocity interface)
-        # checks that raise a Fault when the arm must not go on (e.g. the camera's staleness):
-        # run while a move settles and on every stream tick while a command holds
-        self.watches: list[Callable[[], None]] = []
+        # checks that raise a Fault when the arm must not go on (e.g. the camera's staleness),
+        # given the time it takes to stop (a watch faults that long before its input's limit),
+        # else return when their input goes stale (s, node clock): run before a command, while
+        # a move settles and on every stream tick while one holds
+        self.watches: list[Callable[[float], float]] = []
+        self._deadline = np.inf  # the watches' soonest: velocity segments end at rest by it
+        # s from a watch's fault to the arm at rest: a stop goes out within a stream tick and a
+        # trajectory to rest takes its ramp (its stamp and the deadline its segments keep make
+        # up for the graph's delays); zeros to a velocity controller are delayed by the graph
+        self.stopping = 1.0 / self.rate + (DELAY if velocity else segments.RAMP)
         kind = Float64MultiArray if velocity else JointTrajectory
         topic = controllers.velocity_topic if velocity else controllers.position_topic
         self._pub = node.create_publisher(kind, topic, 10)
@@ -236,12 +248,15 @@ class Ros2Arm:
         self._pub.publish(self._Float64MultiArray(data=full.tolist()))
 
     def _send_trajectory(self, points: list[segments.Point]) -> None:
-        self._pub.publish(segments.message(*self._trajectory, self._names, points))
+        self._pub.publish(
+            segments.message(*self._trajectory, self._names, points, self._node_time())
+        )
 
     def move_to(self, q: np.ndarray, blocking: bool = True) -> None:
         """Move to ``q`` (refused outside the limits) in a time set by :attr:`speed`; if
         blocking, wait until it is there and still, within :data:`SETTLE_MARGIN` of that."""
         target = self.joints.target(q, self.locked)
+        self._watch()
         start = self._full_positions()  # StaleData: no move from an unknown position
         duration = move_time(target - start, self._full_limits, self.speed)
         factor, margin = SETTLE_MARGIN
@@ -257,10 +272,10 @@ class Ros2Arm:
             self._settle(target, bound)
 
     def _watch(self) -> None:
-        """Run the watches; the first Fault ends any command (the arm to rest) and is raised."""
+        """Run the watches and keep their soonest deadline; the first Fault ends any command
+        (the arm to rest) and is raised."""
         try:
-            for watch in self.watches:
-                watch()
+            self._deadline = min((watch(self.stopping) for watch in self.watches), default=np.inf)
         except Fault:
             with self._lock:
                 self._end()
@@ -290,6 +305,7 @@ class Ros2Arm:
     def command_velocity(self, qdot: np.ndarray) -> None:
         """Hold ``qdot`` (active joints; the others 0) until the next command or ``stop``."""
         full = self.joints.velocity(qdot)
+        self._watch()
         with self._lock:
             if (stale := self._states.stale()) is not None:
                 self._end()
@@ -302,7 +318,10 @@ class Ros2Arm:
         if self.interface == "velocity":
             self._send_velocity(self._velocity)
         else:
-            self._send_trajectory(segments.velocity_segment(*self._now_state(), self._velocity))
+            until = self._deadline - self._node_time()  # at rest when an input goes stale
+            self._send_trajectory(
+                segments.velocity_segment(*self._now_state(), self._velocity, until)
+            )
 
     def _streaming(self) -> None:
         period = 1.0 / self.rate

@@ -24,6 +24,7 @@ from uvs.hardware.pairing import FramePairing
 from uvs.protocols import Frame
 from uvs.ros2 import inputs
 from uvs.ros2.polled import Polled
+from uvs.safety.config import STALE_AFTER
 
 __all__ = ["CameraPublisher", "Ros2Camera", "StaleFrames"]
 
@@ -155,7 +156,7 @@ class Ros2Camera:
         *,
         depth: bool = True,
         timeout: float = 5.0,
-        stale_after: float = 0.5,
+        stale_after: float = STALE_AFTER,
     ) -> None:
         from sensor_msgs.msg import CameraInfo, Image
 
@@ -219,9 +220,13 @@ class Ros2Camera:
             return
         self.intrinsics = intrinsics
 
-    def check(self) -> None:
-        """:class:`StaleFrames` if the newest frame is stamped over ``stale_after`` s ago."""
-        stamp_age(self, self._frames.frame.stamp, self.refused.note())
+    def check(self, ahead: float = 0.0) -> float:
+        """:class:`StaleFrames` if the newest frame is stamped over ``stale_after`` s ago, or
+        will be in ``ahead`` s (a watch of :class:`~uvs.ros2.arm.Ros2Arm`: its stopping time);
+        else when it goes stale (s, node clock)."""
+        stamp = self._frames.frame.stamp
+        stamp_age(self, stamp, self.refused.note(), ahead)
+        return stamp + self.stale_after
 
     def next_frame(self, after: float, timeout: float) -> Frame | None:
         """The newest frame once one is stamped after ``after``, waiting up to ``timeout`` s."""

@@ -16,8 +16,9 @@ controller) serves, with the real drivers' rules:
 - ``<trajectory>/joint_trajectory``: the points followed in time from the arm's state on
   arrival (:mod:`uvs.ros2.sim_trajectory`), a new trajectory replacing the running one; an empty
   one, or one whose last point moves, is refused, as ros2_controllers' does (not a stop: a
-  client stops the arm with a trajectory to rest). The header stamp is not used: a trajectory
-  starts on arrival.
+  client stops the arm with a trajectory to rest). A trajectory starts at its header stamp on
+  the node's clock (0: on arrival), as the controller's: one that arrives late is followed from
+  where it should be by now, one that ends before it arrives is refused.
 
 Commands with the wrong length, NaN, unknown or missing joint names, or positions outside the
 limits are refused (counted and logged). Camera frames are rendered every ``1 / camera_rate`` s
@@ -50,7 +51,7 @@ from uvs.protocols import Camera, Frame
 from uvs.ros2 import inputs
 from uvs.ros2.camera import NAMESPACE, CameraPublisher
 from uvs.ros2.controllers import Controllers
-from uvs.ros2.sim_trajectory import JointPath, Waypoint, waypoints
+from uvs.ros2.sim_trajectory import JointPath, Waypoint, started, waypoints
 from uvs.ros2.task import latched
 from uvs.sim.pacing import BEHIND, REAL_TIME_BACKLOG, Pacer
 
@@ -188,7 +189,9 @@ class SimControl:
             points = waypoints(msg, self.controllers.joint_names)
             for p in points:
                 self._inside(p.q)
-            self.arm.follow(JointPath(self._state(), points))  # replaces the running one
+            stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+            late = self._now() - stamp if stamp else 0.0
+            self.arm.follow(JointPath(self._state(), started(points, late)))  # replaces the last
 
         self._command("trajectory", self.controllers.position_topic, apply)
 
@@ -197,6 +200,12 @@ class SimControl:
             self.camera_on.set()
         else:
             self.camera_on.clear()
+
+    def _now(self) -> float:
+        """The node's time (s): the simulation's on /clock, else the system clock."""
+        if self._clock is not None:
+            return self.clock.now()
+        return self.node.get_clock().now().nanoseconds * 1e-9
 
     def _state(self) -> Waypoint:
         return Waypoint(0.0, self.arm.joint_positions(), self.arm.joint_velocities())

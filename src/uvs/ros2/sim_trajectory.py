@@ -8,12 +8,15 @@ quintic when both also have accelerations; after the last point the arm holds it
 of the controller's joints (no partial goals, the default), has points (an empty one is refused,
 not a stop), finite positions (velocities and accelerations, when given, for every joint),
 strictly increasing ``time_from_start`` from 0, and a last point at rest
-(``allow_nonzero_velocity_at_trajectory_end`` is false from Jazzy on).
+(``allow_nonzero_velocity_at_trajectory_end`` is false from Jazzy on). A trajectory starts at its
+header stamp (0: on arrival), so one that took a while to arrive is followed from where it should
+be by now (:func:`started`).
 """
 
 from __future__ import annotations
 
 import bisect
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -110,3 +113,17 @@ def waypoints(msg, joints: Sequence[str]) -> list[Waypoint]:  # noqa: ANN001 (Jo
     if points[-1].v is not None and np.any(points[-1].v != 0):
         raise inputs.Refused("the last point's velocities are not zero")
     return points
+
+
+def started(points: list[Waypoint], late: float) -> list[Waypoint]:
+    """``points`` in time from the arrival of a trajectory stamped ``late`` s before it: the
+    points passed by then are left out (the arm goes from its state to the next one, as the
+    controller samples a trajectory at the time since its stamp); one that ended before it
+    arrived is refused, as the controller's. A stamp ahead of the clock starts on arrival."""
+    late = max(0.0, late)
+    if points[-1].time <= late:
+        raise inputs.Refused(
+            f"the trajectory ends in the past (stamped {late:.3f} s before it arrived, "
+            f"{points[-1].time:.3f} s long)"
+        )
+    return [dataclasses.replace(p, time=p.time - late) for p in points if p.time > late]

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pydantic import BaseModel, ConfigDict, Field
 
+STALE_AFTER = 0.5  # s: the age limit of joint states, frames and features (the clients' too)
+
 
 class SafetyConfig(BaseModel):
     """What :class:`~uvs.safety.arm.SafeArm` and the loop's input watchdogs allow."""
@@ -33,5 +35,5 @@ class SafetyConfig(BaseModel):
         description="features unchanged this long while the arm moves them are a fault (s)",
     )
     stale_after: float = Field(
-        0.5, gt=0, le=10, description="age limit of joint states, frames and features (s)"
+        STALE_AFTER, gt=0, le=10, description="age limit of joint states, frames and features (s)"
     )
