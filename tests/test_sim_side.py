@@ -24,7 +24,7 @@ def test_the_defaults_are_the_run_configurations() -> None:
     run = RunConfig()
     wam, ros2 = SimWamConfig(), Ros2SimConfig()
     for sim in (wam, ros2):
-        assert (sim.robot, sim.seed) == (run.arm.robot, run.seed)
+        assert (sim.robot, sim.seed, sim.scene) == (run.arm.robot, run.seed, run.scene)
     assert (wam.namespace, wam.camera_namespace) == (
         run.ros.wam_namespace,
         run.ros.camera_namespace,
@@ -42,8 +42,10 @@ def test_the_defaults_are_the_run_configurations() -> None:
     [
         SimWamConfig(robot="wam4", physics="kinematic", sim_time=False, node_name="sim_2"),
         SimWamConfig(seed=7, camera_rate=12.5, real_time=True, camera_namespace="/a/cam"),
+        SimWamConfig(scene="4dof", robot="panda"),
         Ros2SimConfig(robot="ur5e", seed=3, image_qos="best_effort", sim_time=True),
         Ros2SimConfig(robot="wam7", preset="wam7", active_controller="velocity", real_time=True),
+        Ros2SimConfig(robot="gen3", scene="2dof", camera_namespace="/lab/cam", camera_rate=90),
     ],
     ids=repr,
 )
@@ -74,3 +76,26 @@ def _namespace(**values: object) -> object:
     import argparse
 
     return argparse.Namespace(**values)
+
+
+def test_ros2_up_starts_the_sim_the_run_drives() -> None:
+    from uvs.cli.ros2 import sim_of
+    from uvs.runs.config import load_config
+
+    run = load_config(
+        None,
+        {
+            "world": "ros2",
+            "seed": 5,
+            "scene": "4dof",
+            "arm": {"robot": "ur5e"},
+            "ros2": {"controller": "velocity", "camera_namespace": "/c/c", "use_sim_time": True},
+        },
+    )
+    sim = sim_of(run, real_time=True)
+    assert (sim.robot, sim.seed, sim.scene) == ("ur5e", 5, "4dof")
+    assert (sim.active_controller, sim.camera_namespace, sim.sim_time) == ("velocity", "/c/c", True)
+    assert (
+        sim.real_time
+        and sim.controllers().joints == Ros2SimConfig(robot="ur5e").controllers().joints
+    )

@@ -22,7 +22,7 @@ from uvs.cli.ros_options import (
     node_name,
     sim_config,
 )
-from uvs.errors import ParameterError
+from uvs.errors import ParameterError, validated
 from uvs.runs.sim_side import SimWamConfig, arguments
 from uvs.tracking import DEFAULT_TRACKER
 
@@ -135,8 +135,15 @@ def run_up(args: argparse.Namespace) -> int:
     from uvs.tracking import make_tracker
 
     make_tracker(args.tracker)
-    load_config(None, {**overrides(args), "world": "ros"})  # the UVS node's --set, checked now
-    args.sim = sim_config(SimWamConfig, args)
+    run = load_config(None, {**overrides(args), "world": "ros"})  # the UVS node's, checked now
+    # the sim: the run's arm and scene, the episode and pace of the flags
+    args.sim = validated(
+        SimWamConfig,
+        robot=run.arm.robot,
+        scene=run.scene,
+        seed=args.seed,
+        real_time=args.real_time,
+    )
     if args.gui:
         check_display()
     try:

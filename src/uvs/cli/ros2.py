@@ -239,13 +239,14 @@ def run_up(args: argparse.Namespace) -> int:
 
 
 def sim_of(config, real_time: bool) -> Ros2SimConfig:  # noqa: ANN001 (RunConfig)
-    """The simulated system a run of ``config`` drives in ``up``: its robot, episode, camera
-    topics, preset and time, with the one controller the run drives active."""
+    """The simulated system a run of ``config`` drives in ``up``: its robot, episode, scene,
+    camera topics, preset and time, with the one controller the run drives active."""
     ros2 = config.ros2
     return validated(
         Ros2SimConfig,
         robot=config.arm.robot,
         seed=config.seed,
+        scene=config.scene,
         preset=ros2.preset,
         camera_namespace=ros2.camera_namespace,
         active_controller=ros2.controller,

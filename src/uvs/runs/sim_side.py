@@ -21,6 +21,7 @@ from uvs.robots import ROBOTS, robot
 from uvs.ros2.camera import RELIABILITY
 from uvs.ros2.controllers import PRESETS, Controllers, preset, robot_preset
 from uvs.runs.config import CONTROLLERS, ArmConfig, Ros2Config, RosConfig, RunConfig, _Strict
+from uvs.sim.scenes import SCENES
 
 if TYPE_CHECKING:
     from uvs.ros.sim_mujoco import MujocoWamNode
@@ -36,11 +37,12 @@ REAL_TIME = (
 
 
 class SimSide(_Strict):
-    """What every simulated robot side has: the arm, the demo episode, the camera's rate and
-    the simulation's pace."""
+    """What every simulated robot side has: the arm, the demo episode and its scene (a run's
+    fields), the camera's rate and the simulation's pace."""
 
     robot: Literal[tuple(ROBOTS)] = ArmConfig.model_fields["robot"]  # type: ignore[valid-type]
     seed: int = RunConfig.model_fields["seed"]
+    scene: Literal[tuple(SCENES)] = RunConfig.model_fields["scene"]  # type: ignore[valid-type]
     camera_rate: float = Field(30.0, gt=0, le=90, description="camera frames per second")
     real_time: bool = Field(False, description=REAL_TIME)
 
@@ -116,7 +118,7 @@ def arguments(config: SimSide) -> list[str]:
 def _demo(config: SimSide) -> tuple[Any, Any]:
     from uvs.runs.build import demo_world
 
-    return demo_world(config.seed, config.robot)
+    return demo_world(config.seed, config.robot, config.scene)
 
 
 def sim_wam(config: SimWamConfig) -> SimWamNode | MujocoWamNode:

@@ -48,10 +48,12 @@ def auto_task(world: MujocoWorld, seed: int) -> tuple[Task, np.ndarray]:
     return Task([p.corners for p in picks], truth.true_features(q_goal)), tool_point
 
 
-def demo_world(seed: int = 0, robot: str = "wam7") -> tuple[MujocoWorld, Task]:
-    """The demo's MuJoCo world of episode ``seed`` (on ``robot``) and the pick a user would
-    make in it."""
-    world = build(RunConfig(seed=seed, arm={"robot": robot}))
+def demo_world(
+    seed: int = 0, robot: str = "wam7", scene: str = RunConfig.model_fields["scene"].default
+) -> tuple[MujocoWorld, Task]:
+    """The demo's MuJoCo world of episode ``seed`` (on ``robot``, in ``scene``) and the pick a
+    user would make in it."""
+    world = build(RunConfig(seed=seed, scene=scene, arm={"robot": robot}))
     return world, auto_task(world, seed)[0]
 
 
