@@ -24,6 +24,9 @@ from uvs.hardware.pairing import FramePairing
 from uvs.protocols import Frame
 from uvs.ros import inputs
 from uvs.ros.env import import_ros
+from uvs.safety.config import STALE_AFTER
+
+NAMESPACE = "/camera"  # realsense2_camera's (ROS 1)
 
 FRAME_BUFFER = 60  # frames kept on both ends of an image topic (2 s at 30 Hz)
 
@@ -69,7 +72,7 @@ class CameraPublisher(FramePublisher):
     """
 
     def __init__(
-        self, namespace: str = "/camera", frame_id: str = "camera", queue: int | None = FRAME_BUFFER
+        self, namespace: str = NAMESPACE, frame_id: str = "camera", queue: int | None = FRAME_BUFFER
     ) -> None:
         self._rospy, self._queue = import_ros("rospy"), queue
         super().__init__(namespace, frame_id)
@@ -114,11 +117,11 @@ class RosCamera:
 
     def __init__(
         self,
-        namespace: str = "/camera",
+        namespace: str = NAMESPACE,
         *,
         depth: bool = True,
         timeout: float = 5.0,
-        stale_after: float = 0.5,
+        stale_after: float = STALE_AFTER,
         buffer: int = FRAME_BUFFER,
     ) -> None:
         rospy = import_ros("rospy")

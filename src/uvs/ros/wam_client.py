@@ -36,8 +36,11 @@ from uvs.robots import RobotDescription
 from uvs.ros import inputs
 from uvs.ros.env import check_master, import_ros, init_node
 from uvs.ros.messages import load
+from uvs.safety.config import STALE_AFTER
 
 log = logging.getLogger(__name__)
+
+NAMESPACE = "/wam"  # wam_node's
 
 # libbarrett's moveTo defaults (wam_node's joint_move): rad/s along the joint-space line, rad/s^2
 MOVE_SPEED, MOVE_ACCEL = 0.5, 0.5
@@ -87,9 +90,9 @@ class WamClient:
         robot: RobotDescription,
         active_joints: Sequence[int],
         *,
-        namespace: str = "/wam",
+        namespace: str = NAMESPACE,
         rate: float = 50.0,
-        stale_after: float = 0.5,
+        stale_after: float = STALE_AFTER,
         connect_timeout: float = 5.0,
         service_timeout: float = 5.0,
         node_name: str | None = "uvs_wam_client",

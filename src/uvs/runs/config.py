@@ -25,6 +25,9 @@ from uvs.control.servo import ServoConfig
 from uvs.errors import ConfigError, ParameterError, validated
 from uvs.geometry.camera import Intrinsics
 from uvs.robots import ROBOTS, robot
+from uvs.ros.camera_topics import NAMESPACE as ROS_CAMERA
+from uvs.ros.wam_client import NAMESPACE as WAM
+from uvs.ros2.camera import NAMESPACE as ROS2_CAMERA
 from uvs.runs import examples
 from uvs.safety.config import SafetyConfig
 from uvs.sim.scenes import REALSENSE_640, SCENES, ServoScene, scene
@@ -165,9 +168,9 @@ CONTROLLERS = ("trajectory", "velocity")
 class RosConfig(_Strict):
     """``world = "ros"``: the WAM and the camera over ROS (``uvs ros servo``'s settings)."""
 
-    wam_namespace: str = Field("/wam", pattern=r"^/[A-Za-z0-9_/]*$", description="wam_node")
+    wam_namespace: str = Field(WAM, pattern=r"^/[A-Za-z0-9_/]*$", description="wam_node")
     camera_namespace: str = Field(
-        "/camera", pattern=r"^/[A-Za-z0-9_/]*$", description="realsense2_camera"
+        ROS_CAMERA, pattern=r"^/[A-Za-z0-9_/]*$", description="realsense2_camera"
     )
     region: list[float] | None = Field(None, description=REGION_HELP)
     real: bool = Field(False, description="a real robot: no simulated pick")
@@ -221,7 +224,7 @@ class Ros2Config(_Strict):
         "joint_states", pattern=RELATIVE_NAME, description="the joint states' topic"
     )
     camera_namespace: str = Field(
-        "/camera/camera", pattern=NAMESPACE, description="realsense2_camera's topics"
+        ROS2_CAMERA, pattern=NAMESPACE, description="realsense2_camera's topics"
     )
     region: list[float] | None = Field(None, description=REGION_HELP)
     reach: float = Field(
@@ -329,6 +332,7 @@ class RunConfig(_Strict):
                 "cameras.model", "perfect-3d", "the geometric world's two views, without depth"
             )
         self._ccd_consistent()
+        self._taken()
         if self.gui and self.world == "geometric":
             raise ParameterError("gui", True, "images: the mujoco or ros world")
         joints, dof = self.ros2.joints, robot(self.arm.robot).dof
@@ -352,6 +356,38 @@ class RunConfig(_Strict):
             raise ParameterError(
                 "cameras.ccd", self.cameras.ccd.model_dump(), "none unless cameras.model has ccd"
             )
+
+    def _taken(self) -> None:
+        """A field the world does not take is refused unless it is at its default (it would be
+        ignored there); tests/test_worlds.py walks every field through every world."""
+        for path in self._not_taken():
+            section, _, leaf = path.rpartition(".")
+            owner = getattr(self, section) if section else self
+            default, value = type(owner).model_fields[leaf].default, getattr(owner, leaf)
+            if value != default:
+                raise ParameterError(
+                    path, value, f"its default ({default!r}): world {self.world} does not take it"
+                )
+
+    def _not_taken(self) -> list[str]:
+        ros = [f"ros.{name}" for name in RosConfig.model_fields]
+        ros2 = [f"ros2.{name}" for name in Ros2Config.model_fields]
+        simulated = ["realtime", "arm.start", "arm.target_spread"]
+        simulated += ["cameras.pixel_noise", "cameras.depth_noise", "cameras.latency"]
+        if self.world == "ros":
+            return simulated + ros2
+        if self.world == "ros2":
+            return simulated + ros
+        if self.world == "geometric":  # every source is the projected marker
+            return ros + ros2 + ["realtime", "tracker.redetect"]
+        name, unused = self.tracker.name, ros + ros2  # mujoco
+        if name == MARKER:  # projected, as on the geometric world
+            unused += ["gui", "tracker.redetect"]
+        elif name == PRIVILEGED:  # the face centre's projection with pixel noise only
+            unused += ["tracker.redetect", "cameras.depth_noise", "cameras.latency"]
+        else:  # a tracker on the rendered images
+            unused += ["cameras.pixel_noise", "cameras.depth_noise", "cameras.latency"]
+        return unused
 
     def _ros_consistent(self) -> None:
         if self.camera_count != 1:

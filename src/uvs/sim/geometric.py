@@ -8,12 +8,14 @@ configurable pixel noise, depth noise and latency. The servo loop runs on it unc
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from uvs.clock import SimClock
 from uvs.errors import ParameterError, finite_vector, positive
+from uvs.geometry import Intrinsics
 from uvs.protocols import JointLimits
 from uvs.robots.description import ActiveSubset
 from uvs.sim.base import PointSensor, SimWorld, Trapezoid
@@ -160,14 +162,17 @@ class GeometricWorld(SimWorld):
         latency: float = 0.0,
         rng: np.random.Generator | None = None,
         perfect_3d: bool = False,
+        intrinsics: Sequence[Intrinsics] | None = None,
     ) -> GeometricWorld:
         """``perfect_3d``: the scene's :meth:`~uvs.sim.scenes.ServoScene.perfect_3d_views`
-        instead of its ``cameras``."""
+        instead of its ``cameras``; ``intrinsics``: each camera's, left first (None: the
+        scene's)."""
         clock = SimClock()
         arm = SimArm(scene.subset(), scene.start_active(), clock)
+        views = scene.cameras(cameras) if intrinsics is None else scene.cameras(cameras, intrinsics)
         sensor = PointSensor(
             arm,
-            scene.perfect_3d_views() if perfect_3d else scene.cameras(cameras),
+            scene.perfect_3d_views() if perfect_3d else views,
             depth=depth,
             pixel_noise=pixel_noise,
             depth_noise=depth_noise,

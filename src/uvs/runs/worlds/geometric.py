@@ -32,9 +32,12 @@ def sensor_options(config: RunConfig) -> dict[str, Any]:
 
 def build(config: RunConfig) -> GeometricWorld:
     """The geometric world of ``config``."""
-    perfect_3d = config.cameras.model == "perfect-3d"
+    cams = config.cameras
     return GeometricWorld.build(
-        config.servo_scene(), **sensor_options(config), perfect_3d=perfect_3d
+        config.servo_scene(),
+        **sensor_options(config),
+        perfect_3d=cams.model == "perfect-3d",
+        intrinsics=cams.intrinsics(config.camera_count),
     )
 
 
