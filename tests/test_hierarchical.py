@@ -11,6 +11,7 @@ from tracking_helpers import SQUARE, corner_error, moved, picture
 
 from uvs.cli import track
 from uvs.errors import ParameterError
+from uvs.runs.config import load_config
 from uvs.tracking import make_tracker
 from uvs.tracking.composite import Cascade
 
@@ -123,3 +124,9 @@ def run_track(*argv: str) -> int:
     track.register(parser.add_subparsers(dest="command"))
     args = parser.parse_args(["track", *argv])
     return args.func(args)
+
+
+def test_the_run_configuration_takes_it_by_name():
+    config = load_config(overrides={"tracker": {"name": "hierarchical"}})
+    assert config.tracker.name == "hierarchical"
+    assert isinstance(make_tracker(config.tracker.name).tracker.search, Cascade)
