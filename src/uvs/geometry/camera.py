@@ -3,6 +3,9 @@ lens and sensor: seed 4.1), orthographic cameras and stereo rigs.
 
 Camera frame: x right, y down, z forward (optical axis). Pixels: u right, v down, float; the
 centre of the top-left pixel is (0, 0).
+
+Long because the camera models are one family: the intrinsics (pinhole, CCD), the pinhole
+camera's projections and Jacobians, the orthographic camera that overrides them, and the rig.
 """
 
 from __future__ import annotations
