@@ -2,9 +2,11 @@
 (``uvs ros2 sim``), on the UR5e, Panda and Gen3 presets, idle and beside CPU hogs, judged from the
 lab's ground truth.
 
-Run: .venv/bin/python bench/ros2_lab.py [--robots ur5e panda gen3] [--runs 20] [--load 0 2]
-     [--controller trajectory] [--image-qos best_effort] [--loss-after 3] [--out DIR]
+Run: .venv/bin/python bench/ros2_lab.py [--robots ur5e panda gen3] [--runs 20] [--first-seed 0]
+     [--load 0 2] [--controller trajectory] [--image-qos best_effort] [--loss-after 3] [--out DIR]
 Quick check: .venv/bin/python bench/ros2_lab.py --robots ur5e --runs 2 --load 0
+The table of runs already made (several runs.jsonl, e.g. of runs split by --first-seed):
+     .venv/bin/python bench/ros2_lab.py --table DIR1/runs.jsonl DIR2/runs.jsonl
 
 Each run starts the lab and the servo as two processes (as ``uvs ros2 up`` does) in a private
 ROS domain on loopback: ``uvs ros2 sim --robot R --seed S --active-controller C --image-qos Q
@@ -14,8 +16,8 @@ for its clients; a loaded machine makes the lab itself drop frames) or ``--sim-t
 then simulated seconds) and ``uvs ros2 servo --robot R --seed S --set ros2.controller=C --out
 DIR`` (the lab's latched pick is the task). This
 process listens to the lab's ``joint_states`` (the simulated arm's true state) and the colour
-camera_info (each frame's stamp). Per (robot, load), ``--runs`` reaches (seeds 0..N-1) and
-``--runs`` camera-loss runs (the same seeds):
+camera_info (each frame's stamp). Per (robot, load), ``--runs`` reaches (seeds ``--first-seed`` on)
+and ``--runs`` camera-loss runs (the same seeds):
 
 - reach: success (the servo's summary), the true final error (px: the tool point the pick tracks
   projected from the last true joint state, against the pick's goal, as ``uvs ros2 up``'s
@@ -322,6 +324,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robots", nargs="+", choices=ROBOTS, default=list(ROBOTS))
     parser.add_argument("--runs", type=int, default=20, help="reaches (and camera losses) each")
+    parser.add_argument("--first-seed", type=int, default=0, help="of the runs' seeds")
     parser.add_argument("--load", type=int, nargs="+", default=[0, 2], help="CPU hogs beside")
     parser.add_argument("--controller", choices=("trajectory", "velocity"), default="trajectory")
     parser.add_argument("--image-qos", choices=("reliable", "best_effort"), default="best_effort")
@@ -335,7 +338,14 @@ def main() -> None:
     parser.add_argument("--loss-after", type=float, default=3.0, help="s after the arm moves")
     parser.add_argument("--timeout", type=float, default=300.0, help="s for one servo run")
     parser.add_argument("--out", type=Path, default=None, help="default: a temp folder")
+    parser.add_argument(
+        "--table", type=Path, nargs="+", help="print the table of these runs.jsonl, run nothing"
+    )
     args = parser.parse_args()
+    if args.table:
+        lines = [line for path in args.table for line in path.read_text().splitlines()]
+        report([Record(**json.loads(line)) for line in lines if line.strip()], args)
+        return
     args.out = args.out or Path(tempfile.mkdtemp(prefix="uvs-bench-ros2-lab-"))
     args.out.mkdir(parents=True, exist_ok=True)
     plan = [
@@ -343,7 +353,7 @@ def main() -> None:
         for load in args.load
         for robot in args.robots
         for kind in ("reach", "loss")
-        for seed in range(args.runs)
+        for seed in range(args.first_seed, args.first_seed + args.runs)
     ]
     records: list[Record] = []
     print(f"bench/ros2_lab.py: {len(plan)} runs, records in {args.out / 'runs.jsonl'}", flush=True)
@@ -355,6 +365,11 @@ def main() -> None:
             records.append(record)
             out.write(json.dumps(asdict(record)) + "\n")
             out.flush()
+    report(records, args)
+
+
+def report(records: list[Record], args: argparse.Namespace) -> None:
+    """The table, then the failed reaches' reasons and the runs that shared their domain."""
     print(table(records, args.robots, args.load))
     failed = [r for r in records if not r.success and r.kind == "reach"]
     for r in failed:
