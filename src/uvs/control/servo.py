@@ -195,7 +195,7 @@ class Servo:
                     break
                 if steps == cfg.max_steps:
                     break
-                self._hold()
+                self._pause()
                 if self.stop.requested:
                     outcome, detail = Outcome.STOPPED, self.stop.reason
                     break
@@ -391,14 +391,14 @@ class Servo:
                 resume(seconds * (slices - i) / slices)
 
     def _check(self) -> bool:
-        """Hold while the run is paused (:meth:`_hold`); raise :class:`StopRequested` once a
+        """Hold while the run is paused (:meth:`_pause`); raise :class:`StopRequested` once a
         stop is requested (the loop then stops the arm). True when it held."""
-        held = self._hold()
+        held = self._pause()
         if self.stop.requested:
             raise StopRequested(self.stop.reason)
         return held
 
-    def _hold(self) -> bool:
+    def _pause(self) -> bool:
         """While the run is paused: stop the arm and wait on its clock (a simulated world goes
         on, the GUI sees it) until resumed or stopped. True when it held."""
         if not self.stop.paused:
