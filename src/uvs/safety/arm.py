@@ -9,8 +9,8 @@ methods). Every reading and every command passes it:
   moved a joint more than :data:`FROZEN_TRAVEL`); after a blocking move, within
   ``reading_tolerance`` of its target (a late reading is refused);
 - position targets: finite, inside the joint limits, within ``max_step`` of the *measured*
-  position; a blocking move must end within ``move_timeout`` (on wall time the driver's call runs
-  on a worker thread, so a hung driver cannot hang the run);
+  position; a blocking move must end within ``move_timeout`` of the arm's clock (off a ticked
+  simulation the driver's call runs on a worker thread, so a hung driver cannot hang the run);
 - velocity commands: finite, under every joint's speed limit, not leaving the joint limits within
   their duration ``T``, and each one expires ``T + command_grace`` after it was sent: the
   supervisor then stops the driver itself (on the simulated clock's ticks, or a timer thread
@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import logging
 import threading
-import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -304,13 +303,19 @@ class SafeArm:
                 done.set()
 
         threading.Thread(target=work, name=f"uvs-arm-{what}", daemon=True).start()
-        deadline = time.monotonic() + timeout
-        while not done.wait(0.0):  # wait on the arm's clock: a GUI's clock keeps its window live
-            remaining = deadline - time.monotonic()
+        # on the arm's clock: a followed simulation's time may run far slower than the wall
+        # clock (its own watchdogs catch one that hangs), a GUI's keeps its window live
+        deadline = self.clock.now() + timeout
+        while not done.wait(0.0):
+            remaining = deadline - self.clock.now()
             if remaining <= 0:
                 self.stop()
                 raise SafetyFault(f"the arm's {what} did not return within {timeout} s")
-            self.clock.sleep(min(0.01, remaining))
+            try:
+                self.clock.sleep(min(0.01, remaining))
+            except BaseException:
+                self.stop()
+                raise
         if failure:
             raise failure[0]
 
