@@ -23,6 +23,9 @@ from uvs.runs.build import build
 from uvs.runs.config import RunConfig
 
 WAIT = 600.0  # s for the demo to reach its first steps (MuJoCo rendering beside busy processes)
+# The signals come once a run has its first step: a short exploration gets it there sooner (one
+# motion per joint, forward differences); the demo on the 2-joint scene.
+SHORT = ["--set", "jacobian.order=forward"]
 
 
 def start(argv: list[str], stdout: Path, session: bool = False) -> subprocess.Popen:
@@ -40,7 +43,7 @@ def start(argv: list[str], stdout: Path, session: bool = False) -> subprocess.Po
 
 
 def demo(out: Path, stdout: Path) -> subprocess.Popen:
-    return start(["demo", "--headless", "--out", str(out)], stdout)
+    return start(["demo", "--headless", "--scene", "2dof", *SHORT, "--out", str(out)], stdout)
 
 
 def wait_for(what: str, found, process: subprocess.Popen, poll: float = 0.2) -> None:
@@ -74,6 +77,7 @@ def decoded_frames(path: Path) -> int:
         return sum(1 for _ in container.decode(video=0))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_a_signal_ends_the_demo_as_stopped_and_keeps_its_run(tmp_path: Path, sig: int) -> None:
     out = tmp_path / "runs"
@@ -102,6 +106,7 @@ def test_sigterm_ends_ros_up_after_its_uvs_node_recorded_the_run(tmp_path: Path)
     """``uvs ros up`` interrupts its UVS node first, which records its run as the demo does."""
     out = tmp_path / "runs"
     argv = ["ros", "up", "--port", "0", "--ros-home", str(tmp_path / "home"), "--out", str(out)]
+    argv += SHORT
     process = start(argv, tmp_path / "stdout.txt")
     folder = first_steps(out, process)
     process.send_signal(signal.SIGTERM)
@@ -122,7 +127,7 @@ def test_ctrl_c_ends_ros2_up_with_its_run_recorded(tmp_path: Path) -> None:
     """``uvs ros2 up`` runs its UVS node in the process itself, the sim in a child of the same
     session: Ctrl-C (SIGINT to the terminal's process group) ends the run on the running sim."""
     out = tmp_path / "runs"
-    argv = ["-q", "ros2", "up", "--logs", str(tmp_path / "sim.log"), "--out", str(out)]
+    argv = ["-q", "ros2", "up", "--logs", str(tmp_path / "sim.log"), "--out", str(out), *SHORT]
     process = start(argv, tmp_path / "stdout.txt", session=True)
     folder = first_steps(out, process)
     os.killpg(process.pid, signal.SIGINT)
@@ -136,6 +141,7 @@ def test_ctrl_c_ends_ros2_up_with_its_run_recorded(tmp_path: Path) -> None:
     assert decoded_frames(folder / "run.mp4") > 0
 
 
+@pytest.mark.slow
 def test_a_second_interrupt_exits_at_once(tmp_path: Path) -> None:
     out, stdout = tmp_path / "runs", tmp_path / "stdout.txt"
     process = demo(out, stdout)
