@@ -218,9 +218,7 @@ def test_a_trajectory_move_takes_the_time_the_speed_sets(graph: Graph) -> None:
         idx = list(JOINTS)
         errors = [(t, np.max(abs(q[idx] - target))) for t, q in trace.samples if t > start]
         arrived = next(t for t, e in errors if e < 1e-6)
-        # timed from its stamp on the wall clock (this lab is not on /clock), which the
-        # simulation's may lag under load: on the simulation's clock it may come that much early
-        assert planned - LATE < arrived - start < planned + LATE
+        assert planned - 0.01 < arrived - start < planned + LATE
 
 
 @pytest.mark.parametrize("interface", ["trajectory", "velocity"])

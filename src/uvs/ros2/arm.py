@@ -385,7 +385,8 @@ class Ros2Arm:
         if self.interface == "velocity":
             self._send_velocity(np.zeros(self.dof))
         elif time.monotonic() - self._states.reading.arrived <= self.stale_after:
-            self._send_trajectory(segments.to_rest(*self._now_state()))
+            until = self._deadline - self._node_time()  # no later than the segments would rest
+            self._send_trajectory(segments.to_rest(*self._now_state(), until))
         else:  # where it is is unknown: a segment ends at rest by itself
             log.error("no stop sent to %s: the joint states are stale", self.controller)
 

@@ -17,7 +17,7 @@ import numpy as np
 SEGMENT = 0.2  # s a velocity segment holds its velocity (the streaming thread re-sends sooner)
 RAMP = 0.1  # s from a velocity to rest at constant deceleration
 REACH = (0.05, 5.0)  # s, rad/s^2: a segment reaches its velocity in this long, or at this rate
-MIN_HOLD = 0.01  # s: a segment holds its velocity at least this long (else it is a stop)
+MIN_HOLD = 0.01  # s: the shortest hold of a segment (else it is a stop) and ramp of a stop
 SMOOTH = 0.2  # a velocity change up to this fraction of the velocity is spread over the segment
 ACCEL_TIME = 0.25  # s a velocity-controlled move takes to reach its speed
 GAIN = 5.0  # 1/s: a velocity-controlled move's feedback near its target
@@ -49,9 +49,11 @@ def velocity_segment(
     return [(reach, reached, qdot), (hold, held, qdot), (hold + RAMP, rest, zero)]
 
 
-def to_rest(q: np.ndarray, qdot: np.ndarray) -> list[Point]:
-    """From ``q`` moving at ``qdot``: to rest in :data:`RAMP` s at constant deceleration."""
-    return [(RAMP, q + qdot * RAMP / 2, np.zeros_like(q))]
+def to_rest(q: np.ndarray, qdot: np.ndarray, until: float = RAMP) -> list[Point]:
+    """From ``q`` moving at ``qdot``: to rest in :data:`RAMP` s at constant deceleration, or by
+    ``until`` s if that is sooner (a deadline; at least :data:`MIN_HOLD`)."""
+    ramp = min(RAMP, max(MIN_HOLD, until))
+    return [(ramp, q + qdot * ramp / 2, np.zeros_like(q))]
 
 
 def message(kind: type, point_kind: type, names: list[str], points: list[Point], stamp: float):  # noqa: ANN201

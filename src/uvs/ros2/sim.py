@@ -16,9 +16,11 @@ controller) serves, with the real drivers' rules:
 - ``<trajectory>/joint_trajectory``: the points followed in time from the arm's state on
   arrival (:mod:`uvs.ros2.sim_trajectory`), a new trajectory replacing the running one; an empty
   one, or one whose last point moves, is refused, as ros2_controllers' does (not a stop: a
-  client stops the arm with a trajectory to rest). A trajectory starts at its header stamp on
-  the node's clock (0: on arrival), as the controller's: one that arrives late is followed from
-  where it should be by now, one that ends before it arrives is refused.
+  client stops the arm with a trajectory to rest). On ``sim_time`` a trajectory starts at its
+  header stamp (0: on arrival), as the controller's: one that arrives late is followed from
+  where it should be by now, one that ends before it arrives is refused; paced to the wall clock
+  (which the simulation lags on a loaded machine: the stamps are not on its arm's clock) it
+  starts on arrival.
 
 Commands with the wrong length, NaN, unknown or missing joint names, or positions outside the
 limits are refused (counted and logged). Camera frames are rendered every ``1 / camera_rate`` s
@@ -190,7 +192,7 @@ class SimControl:
             for p in points:
                 self._inside(p.q)
             stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-            late = self._now() - stamp if stamp else 0.0
+            late = self.clock.now() - stamp if stamp and self._clock is not None else 0.0
             self.arm.follow(JointPath(self._state(), started(points, late)))  # replaces the last
 
         self._command("trajectory", self.controllers.position_topic, apply)
@@ -200,12 +202,6 @@ class SimControl:
             self.camera_on.set()
         else:
             self.camera_on.clear()
-
-    def _now(self) -> float:
-        """The node's time (s): the simulation's on /clock, else the system clock."""
-        if self._clock is not None:
-            return self.clock.now()
-        return self.node.get_clock().now().nanoseconds * 1e-9
 
     def _state(self) -> Waypoint:
         return Waypoint(0.0, self.arm.joint_positions(), self.arm.joint_velocities())
