@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 
 import numpy as np
@@ -124,10 +125,16 @@ def test_unknown_names_are_refused():
         MujocoWorld.build(scene("3dof"), hand="glove")
 
 
+@functools.cache
+def _reached(seed: int, mode: str) -> bool:
+    """Whether episode ``seed`` succeeds: once per process (same seed, same run), so the 100
+    targets share their first 20 with the 20-target test."""
+    config = episode_config(seed, {"world": "mujoco", "servo": {"mode": mode}})
+    return run_episode(config)[0].success
+
+
 def _success_rate(episodes: int, mode: str = "velocity") -> float:
-    overrides = {"world": "mujoco", "servo": {"mode": mode}}
-    configs = [episode_config(seed, overrides) for seed in range(episodes)]
-    return float(np.mean([run_episode(config)[0].success for config in configs]))
+    return float(np.mean([_reached(seed, mode) for seed in range(episodes)]))
 
 
 @pytest.mark.parametrize("mode", ["velocity", "position"])
