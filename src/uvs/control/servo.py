@@ -102,7 +102,7 @@ class Servo:
         and the observers are told the result (``on_end``).
         """
         if not hasattr(goal, "measure"):
-            goal = self._goal(goal)
+            goal = self.layout.check_target(goal, "goal")
         if jacobian is not None:
             shape = (self.layout.size, len(self.arm.active_joints))
             jacobian = _matrix("jacobian", jacobian, shape)
@@ -351,9 +351,6 @@ class Servo:
                 hold("resumed", f"after {self.arm.clock.now() - start:.2f} s")
             return y, True
         raise FeatureLost(f"{lost}; waited {wait:g} s for it")
-
-    def _goal(self, goal: np.ndarray) -> np.ndarray:
-        return self.layout.check_target(goal, "goal")
 
     def _jacobian(self, q: np.ndarray, jacobian: np.ndarray | None, size: int) -> np.ndarray:
         if self.jacobian_model is not None:
