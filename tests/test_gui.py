@@ -43,6 +43,7 @@ from uvs.sim.scenes import scene
 W, H = 640, 480
 TIMEOUT = 30.0  # s for anything the GUI or X server has to do; generous on purpose
 RETRY = 5.0  # s after which an automatic user presses a key again that the GUI shows no sign of
+SHOT_POLL = 0.2  # s between two screenshots waited on (each costs ~0.1 s of CPU the GUI needs)
 WAYPOINTS_UV = np.array([[100.0, 300.0], [200.0, 260.0], [300.0, 240.0], [420.0, 250.0]])
 DEPTHS = np.array([0.9, 0.8, 0.7, 0.6])
 
@@ -249,7 +250,8 @@ class Xdo:
     def panel_changes(self) -> Callable[[], bool]:
         """A condition: the help panel no longer shows what it shows now, or the window closed
         (the GUI, in another process, took an input)."""
-        before = wait_for(lambda: (view := self.shown()) is not None and (view,))[0][H:]
+        before = wait_for(lambda: (view := self.shown()) is not None and (view,), poll=SHOT_POLL)
+        before = before[0][H:]
 
         def changed() -> bool:
             try:
@@ -265,34 +267,38 @@ class Xdo:
     def key_taken(self, name: str) -> None:
         """Press a key in another process's window until its help panel shows it was taken
         (pressed again as :func:`act` does)."""
-        act(lambda: self.key(name), self.panel_changes(), again=True)
+        act(lambda: self.key(name), self.panel_changes(), again=True, poll=SHOT_POLL)
 
     def click_taken(self, u: float, v: float) -> None:
         """Click in another process's window and wait until its help panel shows the click."""
-        act(lambda: self.click(u, v), self.panel_changes())
+        act(lambda: self.click(u, v), self.panel_changes(), poll=SHOT_POLL)
 
 
-def wait_for(condition: Callable[[], object], timeout: float = TIMEOUT) -> object:
-    """Poll ``condition`` until it is truthy; fail after ``timeout`` seconds."""
+def wait_for(
+    condition: Callable[[], object], timeout: float = TIMEOUT, poll: float = 0.02
+) -> object:
+    """Poll ``condition`` every ``poll`` s until it is truthy; fail after ``timeout`` seconds."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         value = condition()
         if value:
             return value
-        time.sleep(0.02)
+        time.sleep(poll)
     raise TimeoutError(f"gave up waiting after {timeout:g} s")
 
 
-def act(action: Callable[[], None], done: Callable[[], object], again: bool = False) -> None:
-    """``action()``, then wait until ``done()``. With ``again`` the action is repeated every
-    ``RETRY`` s until then: for a key the GUI did not get (rarely, under load, one is lost). A
-    toggle (space) pressed again after a press only delayed that long flips twice: the test then
-    fails on what follows; it cannot pass wrongly."""
+def act(
+    action: Callable[[], None], done: Callable[[], object], again: bool = False, poll: float = 0.02
+) -> None:
+    """``action()``, then wait until ``done()`` (polled every ``poll`` s). With ``again`` the
+    action is repeated every ``RETRY`` s until then: for a key the GUI did not get (rarely, under
+    load, one is lost). A toggle (space) pressed again after a press only delayed that long flips
+    twice: the test then fails on what follows; it cannot pass wrongly."""
     deadline = time.monotonic() + TIMEOUT
     while True:
         action()
         try:
-            wait_for(done, RETRY if again else TIMEOUT)
+            wait_for(done, RETRY if again else TIMEOUT, poll)
             return
         except TimeoutError:
             if time.monotonic() > deadline:
@@ -538,7 +544,7 @@ def test_a_screenshot_shows_the_waypoints_where_they_project(x_env, world):
             colours = np.array([at(shot, uv) for uv in view.waypoints_uv[:-1]])
             return np.array_equal(colours, expected[:-1])  # the last one is under the target
 
-        wait_for(shown)
+        wait_for(shown, poll=SHOT_POLL)
     finally:
         gui.close()
     assert np.all(np.diff(luminance(expected)) != 0)
