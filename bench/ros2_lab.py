@@ -30,7 +30,7 @@ and ``--runs`` camera-loss runs (the same seeds):
   ``safety.stale_after`` + one control period, 1/50 s).
 
 Every run's record goes to ``DIR/runs.jsonl`` as it ends; the logs of the two processes and the
-run folders stay in ``DIR``.
+run folders stay in ``DIR`` (a camera loss's true states around it in its ``stop.json``).
 """
 
 from __future__ import annotations
@@ -161,6 +161,14 @@ class Truth:
                 stopped = t
         return None if stopped is None else stopped - last
 
+    def around_loss(self, before: float = 0.5) -> dict:
+        """The last frame's stamp and the true states' (stamp, max |velocity|) from ``before``
+        s before it on: what :meth:`stop_time` judged."""
+        with self.lock:
+            last = self.frames[-1] if self.frames else None
+            states = [(t, v) for t, _, v in self.states if last is None or t >= last - before]
+        return {"last_frame": last, "states": states}
+
 
 def wait(condition, timeout: float) -> bool:
     end = time.monotonic() + timeout
@@ -255,6 +263,7 @@ def one_run(args: argparse.Namespace, robot: str, load: int, kind: str, seed: in
             record.max_frame_gap_s = truth.max_frame_gap(servo_started)
         if kind == "loss" and not record.reason:
             record.stop_s = truth.stop_time()
+            (home / "stop.json").write_text(json.dumps(truth.around_loss()))
     folders = list((home / "runs").glob("*/summary.json"))
     if folders:
         summary = json.loads(folders[0].read_text())

@@ -6,6 +6,7 @@ controller never times out, images may go out best-effort, and a camera can be u
 from __future__ import annotations
 
 import logging
+import threading
 import time
 from collections.abc import Iterator
 
@@ -332,6 +333,13 @@ def test_joint_states_carry_the_tf_prefix_in_sorted_order(graph: Graph) -> None:
     assert list(states[-1].name) == sorted(names)
 
 
+def _move(client: Ros2Arm, target: np.ndarray, faults: list[Exception]) -> None:
+    try:
+        client.move_to(target)
+    except StaleFrames as exc:
+        faults.append(exc)
+
+
 class Blank:
     """A camera of grey frames stamped with the simulation's time (the instant they show)."""
 
@@ -346,13 +354,14 @@ class Blank:
 
 
 @pytest.mark.parametrize("interface", ["trajectory", "velocity"])
+@pytest.mark.parametrize("motion", ["velocity", "move"])
 def test_a_lost_camera_has_the_arm_at_rest_by_the_limit_and_a_period_under_load(
-    graph: Graph, interface: str
+    graph: Graph, interface: str, motion: str
 ) -> None:
-    """Two CPU hogs beside it, the lab on its own /clock, the client on it: a velocity holds and
-    the camera is unplugged; from the last frame's stamp the arm is at rest (its true positions,
-    every tick) within ``stale_after`` + one control period, through either controller, and no
-    command is taken after."""
+    """Two CPU hogs beside it, the lab on its own /clock, the client on it: a velocity holds (or
+    a long move runs, as the exploration's) and the camera is unplugged; from the last frame's
+    stamp the arm is at rest (its true positions, every tick) within ``stale_after`` + one
+    control period, through either controller, and no command is taken after."""
     arm = Traced(SimArm(ActiveSubset(WAM, range(WAM.dof), locked=home()), home(), SimClock()))
     stamps: list[float] = []
     sim = SimControl(
@@ -377,7 +386,13 @@ def test_a_lost_camera_has_the_arm_at_rest_by_the_limit_and_a_period_under_load(
             )  # fmt: skip
             try:
                 client.watches.append(camera.check)
-                client.command_velocity(np.array([0.2, 0.0, -0.1]))
+                if motion == "velocity":
+                    client.command_velocity(np.array([0.2, 0.0, -0.1]))
+                else:  # 0.5 rad at 10 % of the speed limits: over 4 s
+                    client.speed = 0.1
+                    target = client.joint_positions() + np.array([0.5, 0.0, -0.2])
+                    faults: list[Exception] = []
+                    threading.Thread(target=_move, args=(client, target, faults)).start()
                 arm.until(arm.clock.now() + 1.0)
                 sim.camera_on.clear()  # unplugged
                 assert wait(lambda: stamps and arm.clock.now() > stamps[-1] + 2.0, 60.0)
