@@ -119,6 +119,11 @@ def test_experiment_table_and_bad_episodes(capsys: pytest.CaptureFixture) -> Non
     assert main(["experiment", "alpha", "--episodes", "0"]) == 2
 
 
+# Runs whose video no test looks at go without it (~30 % of a MuJoCo demo's CPU); the main job's
+# test checks the video.
+NO_VIDEO = ("--set", "recording.video=false")
+
+
 def _uvs(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
     uvs = Path(sys.executable).with_name("uvs")
     return subprocess.run(
@@ -149,7 +154,7 @@ def test_lost_tracker_ends_the_run_with_a_reason_not_a_trace(tmp_path: Path) -> 
     not wait for it to come back: the run ends with the tracker's loss."""
     done = _uvs(
         "demo", "--headless", "--scene", "3dof-near-occluded", "--set", "servo.lost_wait=0",
-        "--out", str(tmp_path),
+        *NO_VIDEO, "--out", str(tmp_path),
     )  # fmt: skip
     assert done.returncode == 1 and "Traceback" not in done.stderr
     (run,) = _run_dirs(tmp_path)
@@ -197,7 +202,7 @@ def test_every_command_explains_itself() -> None:
 def test_main_job_on_the_4dof_wam(tmp_path: Path) -> None:
     """``uvs demo --robot wam4``: the same task (J1, J2, J4) on the 4-DOF WAM in MuJoCo,
     rendered frames and tracking included."""
-    done = _uvs("demo", "--robot", "wam4", "--headless", "--out", str(tmp_path))
+    done = _uvs("demo", "--robot", "wam4", "--headless", *NO_VIDEO, "--out", str(tmp_path))
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
     (run,) = _run_dirs(tmp_path)
     summary = json.loads((run / "summary.json").read_text())
