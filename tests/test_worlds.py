@@ -226,7 +226,7 @@ def test_a_built_run_and_the_ros_sessions_are_sessions() -> None:
         assert isinstance(run, Session)
     members = {"arm", "source", "layout", "goal", "target", "clock", "tracked", "close"}
     for session in (UvsSession, Ros2Session):
-        declared = {f.name for f in fields(session)} | set(vars(session))
+        declared = {f.name for f in fields(session)} | set(dir(session))
         assert members <= declared, (session.__name__, members - declared)
 
 

@@ -20,11 +20,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from uvs.errors import Fault
-from uvs.features.layout import FeatureLayout
 from uvs.features.task import Task
-from uvs.features.tracked import TrackedFeatures
 from uvs.interface.gui_run import GuiRun, pick_task
-from uvs.protocols import Clock, FeatureLost
+from uvs.interface.live_session import LiveSession
+from uvs.protocols import FeatureLost
 from uvs.robots import robot
 from uvs.ros.camera_topics import RosCamera
 from uvs.ros.env import check_master, init_node
@@ -60,7 +59,7 @@ class UvsSettings:
 
 
 @dataclass
-class UvsSession:
+class UvsSession(LiveSession):
     """A connected UVS node: the arm, the live features of the task's region and the goal
     (and, with the GUI, the run's view: the arm's clock)."""
 
@@ -71,29 +70,8 @@ class UvsSession:
     view: GuiRun | None = None
     target: LiveFeatures | None = None  # a tracked target region: the goal follows it
 
-    # the rest of a Session (uvs.protocols)
-    @property
-    def source(self) -> LiveFeatures:
-        return self.features
-
-    @property
-    def layout(self) -> FeatureLayout:
-        return self.features.layout
-
-    @property
-    def clock(self) -> Clock:
-        return self.arm.clock
-
-    @property
-    def tracked(self) -> TrackedFeatures:
-        return self.features.tracked
-
     def close(self) -> None:
-        if self.view is not None:
-            self.view.gui.close()
-        self.features.close()
-        if self.target is not None:
-            self.target.close()
+        self.close_live()
         self.arm.close()
 
 

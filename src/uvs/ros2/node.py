@@ -24,13 +24,11 @@ import numpy as np
 from pydantic import BaseModel
 
 from uvs.control.stop import RunSignal
-from uvs.features.layout import FeatureLayout
 from uvs.features.live import LiveFeatures
 from uvs.features.pace import Governor, PacedArm
 from uvs.features.task import Task
-from uvs.features.tracked import TrackedFeatures
 from uvs.interface.gui_run import GuiRun, pick_task
-from uvs.protocols import Clock
+from uvs.interface.live_session import LiveSession
 from uvs.robots import robot
 from uvs.ros2.arm import Ros2Arm
 from uvs.ros2.camera import Ros2Camera
@@ -130,7 +128,7 @@ class Ros2Settings:
 
 
 @dataclass
-class Ros2Session:
+class Ros2Session(LiveSession):
     """A connected UVS node: the arm, the live features of the task's region and the goal, the
     run's status and stop signal (and, with the GUI, the run's view: the arm's clock; a tracked
     target region); ``unlog`` stops routing uvs's logs to the node."""
@@ -145,33 +143,12 @@ class Ros2Session:
     view: GuiRun | None = None
     target: LiveFeatures | None = None
 
-    # the rest of a Session (uvs.protocols)
-    @property
-    def source(self) -> LiveFeatures:
-        return self.features
-
-    @property
-    def layout(self) -> FeatureLayout:
-        return self.features.layout
-
-    @property
-    def clock(self) -> Clock:
-        return self.arm.clock
-
-    @property
-    def tracked(self) -> TrackedFeatures:
-        return self.features.tracked
-
     @property
     def stop(self) -> RunSignal:
         return self.status.stop
 
     def close(self) -> None:
-        if self.view is not None:
-            self.view.gui.close()
-        self.features.close()
-        if self.target is not None:
-            self.target.close()
+        self.close_live()
         self.status.close()
         self.arm.close()
         self.camera.close()
