@@ -349,6 +349,7 @@ FREE_FLAGS = {  # text checked by the command itself (names, addresses, regions,
     "track --point",
     "track --am",
     "track --ssm",
+    "track --hierarchy",  # SSM names, checked by the tracker factory (check_hierarchy)
 }
 TO_DECLARE = {  # cli/track.py: plain int/str flags, still to declare with Number / OutputPath
     "track --resolution",

@@ -172,7 +172,7 @@ def test_every_world_is_registered_and_an_unknown_one_names_them() -> None:
     assert set(worlds.WORLDS) == set(WORLDS)
     for name, module in worlds.WORLDS.items():
         assert callable(module.open), name
-    with pytest.raises(ParameterError, match="geometric, mujoco, ros, ros2"):
+    with pytest.raises(ParameterError, match=", ".join(worlds.WORLDS)):
         worlds.world("gazebo")
 
 

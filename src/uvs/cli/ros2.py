@@ -26,8 +26,8 @@ from uvs.cli.ros_options import add_sim_fields, interrupt_on_signals, sim_config
 from uvs.errors import validated
 from uvs.robots import ROBOTS
 from uvs.ros2.controllers import PRESETS
-from uvs.runs.config import CONTROLLERS
 from uvs.runs.sim_side import Ros2SimConfig, arguments
+from uvs.runs.worlds.ros2 import CONTROLLERS
 
 DURATION = Number(float, 0, 7 * 24 * 3600.0, low_open=True)  # s, at most a week
 DOMAIN = Number(int, 0, 101)

@@ -6,14 +6,18 @@ the demo, ``uvs servo --config``, the experiments, the benches and the ROS nodes
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 from uvs.errors import ParameterError
 from uvs.features.task import Task
 from uvs.runs.config import RunConfig
 from uvs.runs.run import Run
 from uvs.runs.worlds import world as world_module
-from uvs.runs.worlds.mujoco import auto_task, demo_world
+from uvs.runs.worlds.mujoco import auto_task
 from uvs.sim.base import SimWorld
+
+if TYPE_CHECKING:
+    from uvs.sim.mujoco.world import MujocoWorld
 
 __all__ = ["auto_task", "build", "build_world", "demo_world"]  # the demo's world and pick too
 
@@ -46,3 +50,12 @@ def build(
             raise ParameterError("ros_args", list(ros_args), f"none with world {config.world}")
         given["ros_args"] = tuple(ros_args)
     return opened.open(config, task, **given)
+
+
+def demo_world(
+    seed: int = 0, robot: str = "wam7", scene: str = RunConfig.model_fields["scene"].default
+) -> tuple[MujocoWorld, Task]:
+    """The demo's MuJoCo world of episode ``seed`` (on ``robot``, in ``scene``) and the pick a
+    user would make in it."""
+    world = build_world(RunConfig(world="mujoco", seed=seed, scene=scene, arm={"robot": robot}))
+    return world, auto_task(world, seed)[0]

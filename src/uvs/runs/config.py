@@ -5,8 +5,9 @@ estimation, servo (``[servo]`` is :class:`~uvs.control.servo.ServoConfig`), reco
 ROS topics. Unknown keys, wrong types and out-of-range values are all reported at once, before
 anything is built or moves. The defaults are ``uvs demo``'s run.
 
-Long because the run's whole schema is here: every section, the cross-field checks, and reading
-it from TOML and ``--set``.
+Long because the run's whole schema is here (but the worlds' own sections and checks, which
+their modules in :mod:`uvs.runs.worlds` declare): every shared section, the cross-field checks,
+and reading it from TOML and ``--set``.
 """
 
 from __future__ import annotations
@@ -18,34 +19,28 @@ from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from uvs.control.jacobian import JacobianConfig
 from uvs.control.servo import ServoConfig
 from uvs.errors import ConfigError, ParameterError, validated
 from uvs.geometry.camera import Intrinsics
 from uvs.robots import ROBOTS, robot
-from uvs.ros.camera_topics import NAMESPACE as ROS_CAMERA
-from uvs.ros.wam_client import NAMESPACE as WAM
-from uvs.ros2.camera import NAMESPACE as ROS2_CAMERA
 from uvs.runs import examples
+from uvs.runs.schema import MARKER, PRIVILEGED, Strict
+from uvs.runs.worlds import WORLDS as WORLD_MODULES
+from uvs.runs.worlds.ros import RosConfig
+from uvs.runs.worlds.ros2 import Ros2Config
 from uvs.safety.config import SafetyConfig
 from uvs.sim.scenes import REALSENSE_640, SCENES, ServoScene, scene
 from uvs.tracking import DEFAULT_TRACKER, TRACKERS
 
-WORLDS = ("mujoco", "geometric", "ros", "ros2")
-# Feature sources that are not trackers (simulation only): the true projection of the tracked
-# face's centre with pixel noise, and the scene's marker ball as the world projects it.
-PRIVILEGED, MARKER = "privileged", "marker"
+WORLDS = tuple(WORLD_MODULES)
 MAX_SEED = 2**32 - 1  # seeds are 0 .. MAX_SEED everywhere (numpy refuses negative ones)
 MAX_CONFIG_BYTES = 1_000_000  # a run configuration is a few hundred bytes
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
-
-
-class ArmConfig(_Strict):
+class ArmConfig(Strict):
     robot: Literal[tuple(ROBOTS)] = Field("wam7", description="the robot")  # type: ignore[valid-type]
     active_joints: list[int] | None = Field(
         None, min_length=1, description="joint numbers from 1; default: the scene's"
@@ -65,7 +60,7 @@ class ArmConfig(_Strict):
         return joints
 
 
-class CcdConfig(_Strict):
+class CcdConfig(Strict):
     """A CCD camera (seed 4.1) by its lens and sensor, in mm: fx = f / pitch across, fy = f /
     pitch down, as many pixels as fit on the sensor. The default: a 1/3-inch sensor, 640 x 450
     pixels of 7.5 x 8 um (not square, as CCIR CCDs), a 4.8 mm lens."""
@@ -101,7 +96,7 @@ class CcdConfig(_Strict):
 CAMERA_MODELS = ("pinhole", "ccd", "pinhole+ccd", "perfect-3d")
 
 
-class CameraConfig(_Strict):
+class CameraConfig(Strict):
     count: Literal[1, 2] | None = Field(
         None, description="1 camera, or 2 side by side; default: 1 (2 on the geometric world)"
     )
@@ -133,7 +128,7 @@ class JacobianSection(JacobianConfig):
     )
 
 
-class TrackerConfig(_Strict):
+class TrackerConfig(Strict):
     name: Literal[(*TRACKERS, PRIVILEGED, MARKER)] = Field(  # type: ignore[valid-type]
         DEFAULT_TRACKER,
         description="a uvs tracker; in simulation also privileged (the true face centre) or "
@@ -146,123 +141,12 @@ class TrackerConfig(_Strict):
     )
 
 
-class RecordingConfig(_Strict):
+class RecordingConfig(Strict):
     out: Path = Field(Path("runs"), description="where the run folder goes")
     video: bool = Field(True, description="the annotated camera video (tracked worlds)")
 
 
-def _point_or_corners(region: list[float] | None) -> list[float] | None:
-    if region is not None and len(region) not in (2, 8):
-        raise ValueError("u v, or 4 corners u1 v1 ... u4 v4")
-    return region
-
-
-REGION_HELP = "u v or 4 corners (8 numbers); default: the simulated system's pick"
-# a node-relative ROS name (remapped by a namespace or --ros-args -r), and a namespace that may
-# also be absolute
-RELATIVE_NAME = r"^[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z0-9_]+)*$"
-NAMESPACE = r"^/?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z0-9_]+)*$"
-CONTROLLERS = ("trajectory", "velocity")
-
-
-class RosConfig(_Strict):
-    """``world = "ros"``: the WAM and the camera over ROS (``uvs ros servo``'s settings)."""
-
-    wam_namespace: str = Field(WAM, pattern=r"^/[A-Za-z0-9_/]*$", description="wam_node")
-    camera_namespace: str = Field(
-        ROS_CAMERA, pattern=r"^/[A-Za-z0-9_/]*$", description="realsense2_camera"
-    )
-    region: list[float] | None = Field(None, description=REGION_HELP)
-    real: bool = Field(False, description="a real robot: no simulated pick")
-    connect_timeout: float = Field(20.0, gt=0, le=600, description="s")
-
-    _region = field_validator("region")(_point_or_corners)
-
-
-class Ros2Config(_Strict):
-    """``world = "ros2"``: a ros2_control arm and realsense2_camera over ROS 2: the lab's names
-    (the preset's by default) and the one controller a run drives."""
-
-    preset: str | None = Field(
-        None,
-        description="the controllers and joint names (ur, fr3, panda, kortex, wam7, wam4); "
-        "default: the robot's",
-    )
-    controller: Literal[CONTROLLERS] = Field(  # type: ignore[valid-type]
-        "trajectory",
-        description="the one controller the run drives, exploring and servoing: trajectory "
-        "(short segments that end at rest: the arm stops if uvs dies) or velocity (the forward "
-        "velocity controller, which keeps its last command: it has no timeout)",
-    )
-    joints: list[str] | None = Field(
-        None,
-        min_length=1,
-        description="the arm's joint names in the controllers' order, without tf_prefix; "
-        "default: the preset's",
-    )
-    tf_prefix: str = Field(
-        "", pattern=r"^[A-Za-z0-9_]*$", description="prefixes every joint name (e.g. left_)"
-    )
-    velocity_controller: str | None = Field(
-        None,
-        pattern=RELATIVE_NAME,
-        description="the forward velocity controller (<name>/commands); default: the preset's",
-    )
-    trajectory_controller: str | None = Field(
-        None,
-        pattern=RELATIVE_NAME,
-        description="the joint trajectory controller (<name>/joint_trajectory); default: the "
-        "preset's",
-    )
-    position_controller: str | None = Field(
-        None,
-        pattern=RELATIVE_NAME,
-        description="a forward position controller (<name>/commands) instead of a trajectory "
-        "controller; default: none",
-    )
-    joint_states: str = Field(
-        "joint_states", pattern=RELATIVE_NAME, description="the joint states' topic"
-    )
-    camera_namespace: str = Field(
-        ROS2_CAMERA, pattern=NAMESPACE, description="realsense2_camera's topics"
-    )
-    region: list[float] | None = Field(None, description=REGION_HELP)
-    reach: float = Field(
-        8.0,
-        gt=0,
-        le=1000,
-        description="px per frame the tracker follows: each move is timed so that the target "
-        "moves about half of it per tracked frame (a set of joints' first move slowly)",
-    )
-    domain: int | None = Field(None, ge=0, le=101, description="ROS_DOMAIN_ID (none: the env's)")
-    connect_timeout: float = Field(30.0, gt=0, le=600, description="s")
-    use_sim_time: bool = Field(
-        False, description="the UVS node on ROS time from /clock (a simulation's, as Gazebo's)"
-    )
-
-    _region = field_validator("region")(_point_or_corners)
-
-    @field_validator("preset")
-    @classmethod
-    def _known(cls, preset: str | None) -> str | None:
-        from uvs.ros2.controllers import PRESETS
-
-        if preset is not None and preset not in PRESETS:
-            raise ValueError(f"one of {', '.join(sorted(PRESETS))}")
-        return preset
-
-    @model_validator(mode="after")
-    def _one_position_controller(self) -> Ros2Config:
-        if self.trajectory_controller is not None and self.position_controller is not None:
-            raise ParameterError(
-                "ros2.position_controller",
-                self.position_controller,
-                "none with ros2.trajectory_controller (one of the two)",
-            )
-        return self
-
-
-class RunConfig(_Strict):
+class RunConfig(Strict):
     """Everything one servo run needs."""
 
     world: Literal[WORLDS] = Field("mujoco", description="the world: simulated or over ROS")  # type: ignore[valid-type]
@@ -333,15 +217,7 @@ class RunConfig(_Strict):
             )
         self._ccd_consistent()
         self._taken()
-        if self.gui and self.world == "geometric":
-            raise ParameterError("gui", True, "images: the mujoco or ros world")
-        joints, dof = self.ros2.joints, robot(self.arm.robot).dof
-        if joints is not None and len(set(joints)) != dof:
-            raise ParameterError(
-                "ros2.joints", joints, f"{dof} distinct names (the {self.arm.robot}'s)"
-            )
-        if self.world in ("ros", "ros2"):
-            self._ros_consistent()
+        WORLD_MODULES[self.world].check(self)
         return self
 
     def _ccd_consistent(self) -> None:
@@ -370,42 +246,15 @@ class RunConfig(_Strict):
                 )
 
     def _not_taken(self) -> list[str]:
-        ros = [f"ros.{name}" for name in RosConfig.model_fields]
-        ros2 = [f"ros2.{name}" for name in Ros2Config.model_fields]
-        simulated = ["realtime", "arm.start", "arm.target_spread"]
-        simulated += ["cameras.pixel_noise", "cameras.depth_noise", "cameras.latency"]
-        if self.world == "ros":
-            return simulated + ros2
-        if self.world == "ros2":
-            return simulated + ros
-        if self.world == "geometric":  # every source is the projected marker
-            return ros + ros2 + ["realtime", "tracker.redetect"]
-        name, unused = self.tracker.name, ros + ros2  # mujoco
-        if name == MARKER:  # projected, as on the geometric world
-            unused += ["gui", "tracker.redetect"]
-        elif name == PRIVILEGED:  # the face centre's projection with pixel noise only
-            unused += ["tracker.redetect", "cameras.depth_noise", "cameras.latency"]
-        else:  # a tracker on the rendered images
-            unused += ["cameras.pixel_noise", "cameras.depth_noise", "cameras.latency"]
-        return unused
-
-    def _ros_consistent(self) -> None:
-        if self.camera_count != 1:
-            raise ParameterError(
-                "cameras.count", self.camera_count, "one camera with world ros (its topics)"
-            )
-        if self.tracker.name in (PRIVILEGED, MARKER):
-            raise ParameterError("tracker.name", self.tracker.name, "a real tracker with world ros")
-        name = "ros2.region" if self.world == "ros2" else "ros.region"
-        region = self.region
-        if self.gui and region is not None:
-            raise ParameterError(name, region, "none with gui (--gui picks it)")
-        if (region is None) != (self.target is None):
-            raise ParameterError(
-                name, region, f"{name} and target together (--region and --target)"
-            )
-        if self.world == "ros" and self.ros.real and not self.gui and region is None:
-            raise ParameterError(name, region, "--region and --target (or --gui) with ros.real")
+        """The world's own list, and every section of another world."""
+        own = WORLD_MODULES[self.world]
+        others = {module.SECTION for module in WORLD_MODULES.values()} - {own.SECTION, None}
+        sections = [
+            f"{name}.{leaf}"
+            for name in sorted(others)
+            for leaf in type(getattr(self, name)).model_fields
+        ]
+        return own.not_taken(self) + sections
 
     @property
     def region(self) -> list[float] | None:

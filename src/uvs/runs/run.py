@@ -14,11 +14,11 @@ from uvs.control.servo import Servo
 from uvs.control.stop import RunSignal
 from uvs.features.layout import FeatureLayout
 from uvs.protocols import ArmDriver, Clock, FeatureSource, Session, TickingClock, TrackedFrames
-from uvs.runs.config import RunConfig
 from uvs.sim.base import SimWorld
 
 if TYPE_CHECKING:
     from uvs.interface.gui import TaskGUI
+    from uvs.runs.config import RunConfig
 
 Errors = Callable[[], tuple[float, float | None]]
 

@@ -20,7 +20,9 @@ from uvs.errors import ParameterError
 from uvs.robots import ROBOTS, robot
 from uvs.ros2.camera import RELIABILITY
 from uvs.ros2.controllers import PRESETS, Controllers, preset, robot_preset
-from uvs.runs.config import CONTROLLERS, ArmConfig, Ros2Config, RosConfig, RunConfig, _Strict
+from uvs.runs.config import ArmConfig, Ros2Config, RosConfig, RunConfig
+from uvs.runs.schema import Strict
+from uvs.runs.worlds.ros2 import CONTROLLERS
 from uvs.sim.scenes import SCENES
 
 if TYPE_CHECKING:
@@ -36,7 +38,7 @@ REAL_TIME = (
 )
 
 
-class SimSide(_Strict):
+class SimSide(Strict):
     """What every simulated robot side has: the arm, the demo episode and its scene (a run's
     fields), the camera's rate and the simulation's pace."""
 

@@ -3,17 +3,33 @@ sensor) seeing the marker's projection (:mod:`uvs.sim.geometric`); no images."""
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from uvs.errors import ParameterError
 from uvs.features.layout import FeatureLayout
 from uvs.features.task import Task
-from uvs.runs.config import RunConfig
 from uvs.runs.run import Run
 from uvs.sim.base import SimWorld
 from uvs.sim.geometric import GeometricWorld
+
+if TYPE_CHECKING:
+    from uvs.runs.config import RunConfig
+
+SECTION = None  # no section of its own
+
+
+def not_taken(config: RunConfig) -> list[str]:
+    """The fields this world ignores (they must stay at their defaults): every source is the
+    projected marker."""
+    return ["realtime", "tracker.redetect"]
+
+
+def check(config: RunConfig) -> None:
+    """This world's cross-field checks."""
+    if config.gui:
+        raise ParameterError("gui", True, "images: the mujoco or ros world")
 
 
 def sensor_options(config: RunConfig) -> dict[str, Any]:

@@ -13,13 +13,30 @@ from uvs.clock import SENSING
 from uvs.features.task import Task
 from uvs.features.tracked import CameraFeed, TrackedFeatures
 from uvs.protocols import Clock, FeatureSource, Frame
-from uvs.runs.config import MARKER, PRIVILEGED, RunConfig
 from uvs.runs.run import Run
+from uvs.runs.schema import MARKER, PRIVILEGED
 from uvs.runs.worlds.geometric import checked_goal, projected, refuse_task, sensor_options
 from uvs.tracking import make_tracker
 
 if TYPE_CHECKING:
+    from uvs.runs.config import RunConfig
     from uvs.sim.mujoco.world import MujocoWorld
+
+SECTION = None  # no section of its own
+
+
+def not_taken(config: RunConfig) -> list[str]:
+    """The fields this world's feature source ignores (they must stay at their defaults)."""
+    name = config.tracker.name
+    if name == MARKER:  # projected, as on the geometric world
+        return ["gui", "tracker.redetect"]
+    if name == PRIVILEGED:  # the face centre's projection with pixel noise only
+        return ["tracker.redetect", "cameras.depth_noise", "cameras.latency"]
+    return ["cameras.pixel_noise", "cameras.depth_noise", "cameras.latency"]  # a tracker
+
+
+def check(config: RunConfig) -> None:
+    """This world's cross-field checks: none beyond the configuration's own."""
 
 
 def build(config: RunConfig) -> MujocoWorld:
@@ -46,15 +63,6 @@ def auto_task(world: MujocoWorld, seed: int) -> tuple[Task, np.ndarray]:
     truth = point_sensor(world, tool_point, depth=world.layout.has_depth)
     q_goal, _ = world.sample_target(np.random.default_rng([seed, 0]))
     return Task([p.corners for p in picks], truth.true_features(q_goal)), tool_point
-
-
-def demo_world(
-    seed: int = 0, robot: str = "wam7", scene: str = RunConfig.model_fields["scene"].default
-) -> tuple[MujocoWorld, Task]:
-    """The demo's MuJoCo world of episode ``seed`` (on ``robot``, in ``scene``) and the pick a
-    user would make in it."""
-    world = build(RunConfig(seed=seed, scene=scene, arm={"robot": robot}))
-    return world, auto_task(world, seed)[0]
 
 
 def open(config: RunConfig, task: Task | None = None, world: MujocoWorld | None = None) -> Run:

@@ -5,13 +5,50 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from pydantic import Field, field_validator
+
+from uvs.errors import ParameterError
 from uvs.features.task import Task
-from uvs.runs.config import RunConfig
+from uvs.ros.camera_topics import NAMESPACE as ROS_CAMERA
+from uvs.ros.wam_client import NAMESPACE as WAM
 from uvs.runs.run import Run
-from uvs.runs.worlds.nodes import description, node_settings
+from uvs.runs.schema import REGION_HELP, Strict, point_or_corners
+from uvs.runs.worlds.nodes import SIMULATED_ONLY, check_node, description, node_settings
 
 if TYPE_CHECKING:
     from uvs.ros.uvs_node import UvsSettings
+    from uvs.runs.config import RunConfig
+
+SECTION = "ros"  # the configuration's section of this world
+
+
+class RosConfig(Strict):
+    """``world = "ros"``: the WAM and the camera over ROS (``uvs ros servo``'s settings)."""
+
+    wam_namespace: str = Field(WAM, pattern=r"^/[A-Za-z0-9_/]*$", description="wam_node")
+    camera_namespace: str = Field(
+        ROS_CAMERA, pattern=r"^/[A-Za-z0-9_/]*$", description="realsense2_camera"
+    )
+    region: list[float] | None = Field(None, description=REGION_HELP)
+    real: bool = Field(False, description="a real robot: no simulated pick")
+    connect_timeout: float = Field(20.0, gt=0, le=600, description="s")
+
+    _region = field_validator("region")(point_or_corners)
+
+
+def not_taken(config: RunConfig) -> list[str]:
+    """The fields of the other sections this world ignores (they must stay at their defaults)."""
+    return list(SIMULATED_ONLY)
+
+
+def check(config: RunConfig) -> None:
+    """This world's cross-field checks (a ParameterError names the field)."""
+    check_node(config, SECTION)
+    ros = config.ros
+    if ros.real and not config.gui and ros.region is None:
+        raise ParameterError(
+            "ros.region", ros.region, "--region and --target (or --gui) with ros.real"
+        )
 
 
 def settings(config: RunConfig, task: Task | None = None) -> UvsSettings:

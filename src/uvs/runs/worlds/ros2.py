@@ -4,15 +4,122 @@ realsense2_camera over ROS 2, through the ROS 2 UVS node (:mod:`uvs.ros2.node`).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Literal
 
+from pydantic import Field, field_validator, model_validator
+
+from uvs.errors import ParameterError
 from uvs.features.task import Task
-from uvs.runs.config import RunConfig
+from uvs.robots import robot
+from uvs.ros2.camera import NAMESPACE as ROS2_CAMERA
 from uvs.runs.run import Run
-from uvs.runs.worlds.nodes import description, node_settings
+from uvs.runs.schema import NAMESPACE, REGION_HELP, RELATIVE_NAME, Strict, point_or_corners
+from uvs.runs.worlds.nodes import SIMULATED_ONLY, check_node, description, node_settings
 
 if TYPE_CHECKING:
     from uvs.ros2.node import Ros2Settings
+    from uvs.runs.config import RunConfig
+
+SECTION = "ros2"  # the configuration's section of this world
+CONTROLLERS = ("trajectory", "velocity")
+
+
+class Ros2Config(Strict):
+    """``world = "ros2"``: a ros2_control arm and realsense2_camera over ROS 2: the lab's names
+    (the preset's by default) and the one controller a run drives."""
+
+    preset: str | None = Field(
+        None,
+        description="the controllers and joint names (ur, fr3, panda, kortex, wam7, wam4); "
+        "default: the robot's",
+    )
+    controller: Literal[CONTROLLERS] = Field(  # type: ignore[valid-type]
+        "trajectory",
+        description="the one controller the run drives, exploring and servoing: trajectory "
+        "(short segments that end at rest: the arm stops if uvs dies) or velocity (the forward "
+        "velocity controller, which keeps its last command: it has no timeout)",
+    )
+    joints: list[str] | None = Field(
+        None,
+        min_length=1,
+        description="the arm's joint names in the controllers' order, without tf_prefix; "
+        "default: the preset's",
+    )
+    tf_prefix: str = Field(
+        "", pattern=r"^[A-Za-z0-9_]*$", description="prefixes every joint name (e.g. left_)"
+    )
+    velocity_controller: str | None = Field(
+        None,
+        pattern=RELATIVE_NAME,
+        description="the forward velocity controller (<name>/commands); default: the preset's",
+    )
+    trajectory_controller: str | None = Field(
+        None,
+        pattern=RELATIVE_NAME,
+        description="the joint trajectory controller (<name>/joint_trajectory); default: the "
+        "preset's",
+    )
+    position_controller: str | None = Field(
+        None,
+        pattern=RELATIVE_NAME,
+        description="a forward position controller (<name>/commands) instead of a trajectory "
+        "controller; default: none",
+    )
+    joint_states: str = Field(
+        "joint_states", pattern=RELATIVE_NAME, description="the joint states' topic"
+    )
+    camera_namespace: str = Field(
+        ROS2_CAMERA, pattern=NAMESPACE, description="realsense2_camera's topics"
+    )
+    region: list[float] | None = Field(None, description=REGION_HELP)
+    reach: float = Field(
+        8.0,
+        gt=0,
+        le=1000,
+        description="px per frame the tracker follows: each move is timed so that the target "
+        "moves about half of it per tracked frame (a set of joints' first move slowly)",
+    )
+    domain: int | None = Field(None, ge=0, le=101, description="ROS_DOMAIN_ID (none: the env's)")
+    connect_timeout: float = Field(30.0, gt=0, le=600, description="s")
+    use_sim_time: bool = Field(
+        False, description="the UVS node on ROS time from /clock (a simulation's, as Gazebo's)"
+    )
+
+    _region = field_validator("region")(point_or_corners)
+
+    @field_validator("preset")
+    @classmethod
+    def _known(cls, preset: str | None) -> str | None:
+        from uvs.ros2.controllers import PRESETS
+
+        if preset is not None and preset not in PRESETS:
+            raise ValueError(f"one of {', '.join(sorted(PRESETS))}")
+        return preset
+
+    @model_validator(mode="after")
+    def _one_position_controller(self) -> Ros2Config:
+        if self.trajectory_controller is not None and self.position_controller is not None:
+            raise ParameterError(
+                "ros2.position_controller",
+                self.position_controller,
+                "none with ros2.trajectory_controller (one of the two)",
+            )
+        return self
+
+
+def not_taken(config: RunConfig) -> list[str]:
+    """The fields of the other sections this world ignores (they must stay at their defaults)."""
+    return list(SIMULATED_ONLY)
+
+
+def check(config: RunConfig) -> None:
+    """This world's cross-field checks (a ParameterError names the field)."""
+    check_node(config, SECTION)
+    joints, dof = config.ros2.joints, robot(config.arm.robot).dof
+    if joints is not None and len(set(joints)) != dof:
+        raise ParameterError(
+            "ros2.joints", joints, f"{dof} distinct names (the {config.arm.robot}'s)"
+        )
 
 
 def settings(
