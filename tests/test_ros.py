@@ -145,7 +145,7 @@ def stop_node(proc: subprocess.Popen, timeout: float = 10.0) -> None:
         proc.wait()
 
 
-@pytest.fixture(scope="module", params=PHYSICS)
+@pytest.fixture(scope="class", params=PHYSICS)
 def sim_wam(request: pytest.FixtureRequest, ros_env: dict[str, str]) -> Iterator[str]:
     """The simulated wam_node on ``/<physics>/wam`` (MuJoCo's camera on ``/mujoco/camera``)."""
     physics = request.param
@@ -162,7 +162,7 @@ def ros_node(ros_env: dict[str, str]) -> None:
         rospy.init_node("uvs_tests", anonymous=True, disable_signals=True)
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="class")
 def client(sim_wam: str, ros_node: None):
     from uvs.robots import wam7
     from uvs.ros.wam_client import WamClient
@@ -211,29 +211,6 @@ def test_md5_sums_match_the_reference_definitions(ros_env: dict[str, str]) -> No
         assert getattr(srvs, name)._md5sum == _ros_md5(request), name
 
 
-def test_joint_move_moves_the_arm(client) -> None:
-    start = client.joint_positions()
-    goal = start + np.array([0.15, 0.1, -0.2])
-    client.move_to(goal)
-    np.testing.assert_allclose(client.joint_positions(), goal, atol=2e-3)
-    full = client._full_positions()
-    _, locked, _ = SLACK[client.physics]
-    np.testing.assert_allclose(
-        np.delete(full, [0, 1, 3]), np.delete(client.locked, [0, 1, 3]), atol=locked
-    )  # locked joints stay put
-
-
-def test_stop_ends_a_move_under_way(client) -> None:
-    """stop() after a non-blocking joint_move holds the arm short of the goal (hold_joint_pos)."""
-    start = client.joint_positions()
-    client.move_to(start + np.array([0.3, 0.0, 0.0]), blocking=False)  # 1.5 s at 0.5 rad/s^2
-    time.sleep(0.4)
-    client.stop()
-    held = _settled(client)[client.active_joints[0]]
-    client.move_to(start)
-    assert held - start[0] < 0.2  # without the hold it would reach +0.3
-
-
 def _stamped_state(client) -> tuple[float, np.ndarray]:
     """The next joint_states message: its stamp (the node's simulated instant) and positions."""
     from sensor_msgs.msg import JointState
@@ -241,139 +218,6 @@ def _stamped_state(client) -> tuple[float, np.ndarray]:
     rospy = import_ros("rospy")
     msg = rospy.wait_for_message(f"{client.ns}/joint_states", JointState, timeout=SETTLE_TIMEOUT)
     return msg.header.stamp.to_sec(), np.array(msg.position)
-
-
-def test_velocity_command_moves_at_the_commanded_rate(client) -> None:
-    """0.1 rad/s of the node's (simulated) time: measured against the joint states' stamps, so
-    a node that lags on a loaded machine still shows the rate."""
-    t0, q0 = _stamped_state(client)
-    client.command_velocity(np.array([0.0, 0.1, 0.0]))
-    time.sleep(1.0)
-    t1, q1 = _stamped_state(client)
-    client.stop()
-    moved = (q1 - q0)[list(client.active_joints)]
-    # ~0.1 rad/s while streaming (first message applied as zero, a ramp of 0.01 s)
-    assert 0.06 < moved[1] / (t1 - t0) < 0.13
-    _, locked, _ = SLACK[client.physics]
-    assert abs(moved[0]) < max(locked, 1e-3) and abs(moved[2]) < max(locked, 1e-3)
-
-
-def test_wrong_length_joint_move_is_refused(client) -> None:
-    rospy = import_ros("rospy")
-    time.sleep(0.2)  # let any earlier motion settle
-    before = client._full_positions()
-    with pytest.raises(rospy.ServiceException, match="7 numbers"):
-        client._joint_move([0.0, 0.0, 0.0])
-    time.sleep(0.2)
-    still = SLACK[client.physics][0]
-    np.testing.assert_allclose(client._full_positions(), before, atol=still)
-
-
-def test_efforts_are_the_commanded_torques(client) -> None:
-    """MuJoCo: gravity compensation holds the arm up; the kinematic arm has no torques."""
-    rospy = import_ros("rospy")
-    from sensor_msgs.msg import JointState
-
-    msg = rospy.wait_for_message(f"{client.ns}/joint_states", JointState, timeout=5.0)
-    assert msg.name == [f"wam_j{i}" for i in range(1, 8)] and len(msg.effort) == 7
-    assert (np.max(np.abs(msg.effort)) > 1.0) == (client.physics == "mujoco")
-
-
-@pytest.mark.parametrize("sim_wam", ["mujoco"], indirect=True)
-def test_camera_topics_match_a_direct_render(client) -> None:
-    """The sim camera's frames equal a render of the same state here (depth within its noise)."""
-    from uvs.ros.camera_topics import RosCamera
-    from uvs.runs.build import demo_world
-
-    client.stop()
-    time.sleep(0.3)  # at rest, so the frame and the joint states show the same state
-    frame = RosCamera("/mujoco/camera", timeout=20.0).read()
-    direct, _ = demo_world(0)  # the node's world: same scene, cube and target ball
-    try:
-        direct.arm.data.qpos[:] = client._full_positions()
-        expected = direct.camera("center").read()
-    finally:
-        direct.close()
-    assert frame.intrinsics == expected.intrinsics and frame.rgb.shape == (480, 640, 3)
-    assert np.abs(frame.rgb.astype(int) - expected.rgb).mean() < 1.0
-    valid = np.isfinite(frame.depth) & np.isfinite(expected.depth)
-    assert valid.mean() > 0.2  # the floor and the arm; the background is out of range
-    assert (np.isfinite(frame.depth) == np.isfinite(expected.depth)).mean() > 0.98
-    # two draws of noise 1 mm x z^2 (median |difference| ~ 0.95 sigma) and 1 mm quantisation
-    z = expected.depth[valid]
-    assert np.median(np.abs(frame.depth[valid] - z) / (0.001 * z**2 + 0.001)) < 1.5
-
-
-def test_client_rejects_bad_commands(client) -> None:
-    from uvs.errors import ParameterError
-
-    with pytest.raises(ParameterError, match="qdot"):
-        client.command_velocity(np.array([np.nan, 0.0, 0.0]))
-    with pytest.raises(ParameterError, match="qdot"):
-        client.command_velocity(np.array([0.1, 0.0]))
-    with pytest.raises(ParameterError, match="q"):
-        client.move_to(np.array([5.0, 0.0, 0.0]))
-
-
-def test_hold_false_idles_and_hold_true_holds_again(client) -> None:
-    """hold_joint_pos(false) as wam.idle(): the MuJoCo arm, left to gravity compensation, coasts
-    on when a velocity stream ends (the kinematic arm, without dynamics, stays where it is);
-    hold_joint_pos(true) holds it again."""
-    rospy = import_ros("rospy")
-    from uvs.ros.messages import load
-
-    msgs, srvs = load("wam_msgs"), load("wam_srvs")
-    hold = rospy.ServiceProxy(f"{client.ns}/hold_joint_pos", srvs.Hold)
-    velocity = rospy.Publisher(f"{client.ns}/jnt_vel_cmd", msgs.RTJointVel, queue_size=1)
-    deadline = time.monotonic() + 10
-    while velocity.get_num_connections() == 0 and time.monotonic() < deadline:
-        time.sleep(0.05)
-    start = client.joint_positions()
-    for _ in range(50):  # J1 at 0.3 rad/s for 1 s
-        velocity.publish(msgs.RTJointVel(velocities=[0.3] + [0.0] * 6))
-        time.sleep(0.02)
-    time.sleep(0.05)  # the last command is in; the stream would hold 0.3 s after it
-    hold(False)
-    idled = client.joint_positions()[0]
-    time.sleep(1.0)
-    coasted = client.joint_positions()[0] - idled
-    hold(True)
-    held = _settled(client)[0]
-    time.sleep(0.5)
-    drift = abs(client.joint_positions()[0] - held)
-    client.move_to(start)
-    if client.physics == "mujoco":
-        assert coasted > 0.03  # ~0.13 rad: nothing holds it; friction and damping slow it
-    else:
-        assert abs(coasted) < 0.3 * 0.02 + 1e-9  # at most our state's age at 0.3 rad/s
-    assert drift < SLACK[client.physics][0]
-
-
-def test_gravity_comp_false_lets_the_idle_mujoco_arm_fall(client) -> None:
-    """gravity_comp(false) with hold_joint_pos(false): nothing holds the shoulder up (on MuJoCo;
-    the kinematic arm has no gravity); gravity_comp(true) and hold again restore it."""
-    rospy = import_ros("rospy")
-    from uvs.ros.messages import load
-
-    srvs = load("wam_srvs")
-    hold = rospy.ServiceProxy(f"{client.ns}/hold_joint_pos", srvs.Hold)
-    gravity = rospy.ServiceProxy(f"{client.ns}/gravity_comp", srvs.GravityComp)
-    start = client.joint_positions()
-    hold(False)
-    time.sleep(0.5)
-    compensated = np.abs(client.joint_positions() - start).max()
-    gravity(False)
-    time.sleep(0.5)
-    fallen = np.abs(client.joint_positions() - start).max()
-    gravity(True)
-    hold(True)
-    client.move_to(start)
-    assert compensated < 0.05  # idle, compensated: it barely moves
-    if client.physics == "mujoco":
-        assert fallen > 0.1
-    else:
-        assert fallen < 1e-3  # no gravity: only the last move's settling
-    np.testing.assert_allclose(client.joint_positions(), start, atol=5e-3)  # restored
 
 
 KILLED_CLIENT = """
@@ -387,35 +231,189 @@ time.sleep(60)
 """
 
 
-def test_killed_client_makes_the_node_hold(client, tmp_path: Path) -> None:
-    """After the last jnt_vel_cmd the node holds within 0.3 s + one control period."""
-    script = tmp_path / "victim.py"
-    script.write_text(KILLED_CLIENT)
-    victim = subprocess.Popen(
-        [sys.executable, str(script), client.ns],
-        env={**os.environ},
-        stdout=subprocess.PIPE,
-        text=True,
-    )
-    try:
-        assert victim.stdout.readline().strip() == "streaming"
-        time.sleep(0.6)  # moving at 0.2 rad/s
-        victim.kill()
-        victim.wait()
-        q_kill = _stamped_state(client)[1][client.active_joints[0]]  # a state after the kill
+class TestClient:
+    """The client against a simulated wam_node of each physics: the nodes live while these
+    tests run (class-scoped), as an idle MuJoCo node still renders its camera (~0.7 of a core
+    the other tests need)."""
+
+    def test_joint_move_moves_the_arm(self, client) -> None:
+        start = client.joint_positions()
+        goal = start + np.array([0.15, 0.1, -0.2])
+        client.move_to(goal)
+        np.testing.assert_allclose(client.joint_positions(), goal, atol=2e-3)
+        full = client._full_positions()
+        _, locked, _ = SLACK[client.physics]
+        np.testing.assert_allclose(
+            np.delete(full, [0, 1, 3]), np.delete(client.locked, [0, 1, 3]), atol=locked
+        )  # locked joints stay put
+
+    def test_stop_ends_a_move_under_way(self, client) -> None:
+        """stop() after a non-blocking joint_move holds the arm short of the goal
+        (hold_joint_pos)."""
+        start = client.joint_positions()
+        client.move_to(start + np.array([0.3, 0.0, 0.0]), blocking=False)  # 1.5 s at 0.5 rad/s^2
+        time.sleep(0.4)
+        client.stop()
+        held = _settled(client)[client.active_joints[0]]
+        client.move_to(start)
+        assert held - start[0] < 0.2  # without the hold it would reach +0.3
+
+    def test_velocity_command_moves_at_the_commanded_rate(self, client) -> None:
+        """0.1 rad/s of the node's (simulated) time: measured against the joint states' stamps, so
+        a node that lags on a loaded machine still shows the rate."""
+        t0, q0 = _stamped_state(client)
+        client.command_velocity(np.array([0.0, 0.1, 0.0]))
         time.sleep(1.0)
-        q_after = _settled(client)[0]
+        t1, q1 = _stamped_state(client)
+        client.stop()
+        moved = (q1 - q0)[list(client.active_joints)]
+        # ~0.1 rad/s while streaming (first message applied as zero, a ramp of 0.01 s)
+        assert 0.06 < moved[1] / (t1 - t0) < 0.13
+        _, locked, _ = SLACK[client.physics]
+        assert abs(moved[0]) < max(locked, 1e-3) and abs(moved[2]) < max(locked, 1e-3)
+
+    def test_wrong_length_joint_move_is_refused(self, client) -> None:
+        rospy = import_ros("rospy")
+        _settled(client)  # any earlier motion has ended, whatever the node's pace
+        before = client._full_positions()
+        with pytest.raises(rospy.ServiceException, match="7 numbers"):
+            client._joint_move([0.0, 0.0, 0.0])
+        time.sleep(0.2)
+        still = SLACK[client.physics][0]
+        np.testing.assert_allclose(client._full_positions(), before, atol=still)
+
+    def test_efforts_are_the_commanded_torques(self, client) -> None:
+        """MuJoCo: gravity compensation holds the arm up; the kinematic arm has no torques."""
+        rospy = import_ros("rospy")
+        from sensor_msgs.msg import JointState
+
+        msg = rospy.wait_for_message(f"{client.ns}/joint_states", JointState, timeout=5.0)
+        assert msg.name == [f"wam_j{i}" for i in range(1, 8)] and len(msg.effort) == 7
+        assert (np.max(np.abs(msg.effort)) > 1.0) == (client.physics == "mujoco")
+
+    @pytest.mark.parametrize("sim_wam", ["mujoco"], indirect=True)
+    def test_camera_topics_match_a_direct_render(self, client) -> None:
+        """The sim camera's frames equal a render of the same state here (depth within its
+        noise)."""
+        from uvs.ros.camera_topics import RosCamera
+        from uvs.runs.build import demo_world
+
+        client.stop()
+        time.sleep(0.3)  # at rest, so the frame and the joint states show the same state
+        frame = RosCamera("/mujoco/camera", timeout=20.0).read()
+        direct, _ = demo_world(0)  # the node's world: same scene, cube and target ball
+        try:
+            direct.arm.data.qpos[:] = client._full_positions()
+            expected = direct.camera("center").read()
+        finally:
+            direct.close()
+        assert frame.intrinsics == expected.intrinsics and frame.rgb.shape == (480, 640, 3)
+        assert np.abs(frame.rgb.astype(int) - expected.rgb).mean() < 1.0
+        valid = np.isfinite(frame.depth) & np.isfinite(expected.depth)
+        assert valid.mean() > 0.2  # the floor and the arm; the background is out of range
+        assert (np.isfinite(frame.depth) == np.isfinite(expected.depth)).mean() > 0.98
+        # two draws of noise 1 mm x z^2 (median |difference| ~ 0.95 sigma) and 1 mm quantisation
+        z = expected.depth[valid]
+        assert np.median(np.abs(frame.depth[valid] - z) / (0.001 * z**2 + 0.001)) < 1.5
+
+    def test_client_rejects_bad_commands(self, client) -> None:
+        from uvs.errors import ParameterError
+
+        with pytest.raises(ParameterError, match="qdot"):
+            client.command_velocity(np.array([np.nan, 0.0, 0.0]))
+        with pytest.raises(ParameterError, match="qdot"):
+            client.command_velocity(np.array([0.1, 0.0]))
+        with pytest.raises(ParameterError, match="q"):
+            client.move_to(np.array([5.0, 0.0, 0.0]))
+
+    def test_hold_false_idles_and_hold_true_holds_again(self, client) -> None:
+        """hold_joint_pos(false) as wam.idle(): the MuJoCo arm, left to gravity compensation, coasts
+        on when a velocity stream ends (the kinematic arm, without dynamics, stays where it is);
+        hold_joint_pos(true) holds it again."""
+        rospy = import_ros("rospy")
+        from uvs.ros.messages import load
+
+        msgs, srvs = load("wam_msgs"), load("wam_srvs")
+        hold = rospy.ServiceProxy(f"{client.ns}/hold_joint_pos", srvs.Hold)
+        velocity = rospy.Publisher(f"{client.ns}/jnt_vel_cmd", msgs.RTJointVel, queue_size=1)
+        deadline = time.monotonic() + 10
+        while velocity.get_num_connections() == 0 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        start = client.joint_positions()
+        for _ in range(50):  # J1 at 0.3 rad/s for 1 s
+            velocity.publish(msgs.RTJointVel(velocities=[0.3] + [0.0] * 6))
+            time.sleep(0.02)
+        time.sleep(0.05)  # the last command is in; the stream would hold 0.3 s after it
+        hold(False)
+        idled = client.joint_positions()[0]
+        time.sleep(1.0)
+        coasted = client.joint_positions()[0] - idled
+        hold(True)
+        held = _settled(client)[0]
         time.sleep(0.5)
-        q_later = client.joint_positions()[0]
-    finally:
-        victim.kill()
-    # after its last message (sent <= one 50 Hz client period before the kill, and reaching the
-    # node up to DELIVERY later) the arm moves 0.2 rad/s for at most 0.3 s + one 2 ms control
-    # period of the node's time (MuJoCo: plus the stop from 0.2 rad/s under the position PID)
-    still, _, travel = SLACK[client.physics]
-    assert 0.0 <= q_after - q_kill <= 0.2 * (0.3 + 0.002 + 0.02 + DELIVERY) + travel
-    assert q_after - q_kill > 0.2 * 0.15  # it kept going towards the timeout, not stopping
-    assert abs(q_later - q_after) < still  # and holds
+        drift = abs(client.joint_positions()[0] - held)
+        client.move_to(start)
+        if client.physics == "mujoco":
+            assert coasted > 0.03  # ~0.13 rad: nothing holds it; friction and damping slow it
+        else:
+            assert abs(coasted) < 0.3 * 0.02 + 1e-9  # at most our state's age at 0.3 rad/s
+        assert drift < SLACK[client.physics][0]
+
+    def test_gravity_comp_false_lets_the_idle_mujoco_arm_fall(self, client) -> None:
+        """gravity_comp(false) with hold_joint_pos(false): nothing holds the shoulder up (on MuJoCo;
+        the kinematic arm has no gravity); gravity_comp(true) and hold again restore it."""
+        rospy = import_ros("rospy")
+        from uvs.ros.messages import load
+
+        srvs = load("wam_srvs")
+        hold = rospy.ServiceProxy(f"{client.ns}/hold_joint_pos", srvs.Hold)
+        gravity = rospy.ServiceProxy(f"{client.ns}/gravity_comp", srvs.GravityComp)
+        start = client.joint_positions()
+        hold(False)
+        time.sleep(0.5)
+        compensated = np.abs(client.joint_positions() - start).max()
+        gravity(False)
+        time.sleep(0.5)
+        fallen = np.abs(client.joint_positions() - start).max()
+        gravity(True)
+        hold(True)
+        client.move_to(start)
+        assert compensated < 0.05  # idle, compensated: it barely moves
+        if client.physics == "mujoco":
+            assert fallen > 0.1
+        else:
+            assert fallen < 1e-3  # no gravity: only the last move's settling
+        np.testing.assert_allclose(client.joint_positions(), start, atol=5e-3)  # restored
+
+    def test_killed_client_makes_the_node_hold(self, client, tmp_path: Path) -> None:
+        """After the last jnt_vel_cmd the node holds within 0.3 s + one control period."""
+        script = tmp_path / "victim.py"
+        script.write_text(KILLED_CLIENT)
+        victim = subprocess.Popen(
+            [sys.executable, str(script), client.ns],
+            env={**os.environ},
+            stdout=subprocess.PIPE,
+            text=True,
+        )
+        try:
+            assert victim.stdout.readline().strip() == "streaming"
+            time.sleep(0.6)  # moving at 0.2 rad/s
+            victim.kill()
+            victim.wait()
+            q_kill = _stamped_state(client)[1][client.active_joints[0]]  # a state after the kill
+            time.sleep(1.0)
+            q_after = _settled(client)[0]
+            time.sleep(0.5)
+            q_later = client.joint_positions()[0]
+        finally:
+            victim.kill()
+        # after its last message (sent <= one 50 Hz client period before the kill, and reaching the
+        # node up to DELIVERY later) the arm moves 0.2 rad/s for at most 0.3 s + one 2 ms control
+        # period of the node's time (MuJoCo: plus the stop from 0.2 rad/s under the position PID)
+        still, _, travel = SLACK[client.physics]
+        assert 0.0 <= q_after - q_kill <= 0.2 * (0.3 + 0.002 + 0.02 + DELIVERY) + travel
+        assert q_after - q_kill > 0.2 * 0.15  # it kept going towards the timeout, not stopping
+        assert abs(q_later - q_after) < still  # and holds
 
 
 def test_stale_joint_states_stop_the_client(ros_env: dict[str, str]) -> None:
@@ -742,7 +740,7 @@ def test_sim_camera_never_skips_a_frame_of_simulated_time(ros_node: None) -> Non
 # simulated time
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="class")
 def sim_time_wam(ros_node: None) -> Iterator[str]:
     """The MuJoCo wam_node on ``/simtime/wam`` serving /clock (the graph on simulated time, for
     the nodes that start from now on; this process stays on the wall clock)."""
@@ -758,62 +756,6 @@ def sim_time_wam(ros_node: None) -> Iterator[str]:
     finally:
         stop_node(node)
         import_ros("rosgraph").Master("/uvs_tests").setParam("/use_sim_time", False)
-
-
-def test_clock_advances_with_the_joint_states_stamps(sim_time_wam: str) -> None:
-    """/clock is the simulated time from 0, in control ticks; joint_states carry its instants."""
-    from rosgraph_msgs.msg import Clock
-    from sensor_msgs.msg import JointState
-
-    rospy = import_ros("rospy")
-    clock, stamps = [], []
-    subs = [
-        rospy.Subscriber(
-            "/clock", Clock, lambda m: clock.append(m.clock.to_sec()), queue_size=1000
-        ),
-        rospy.Subscriber(
-            f"{sim_time_wam}/joint_states",
-            JointState,
-            lambda m: stamps.append(m.header.stamp.to_sec()),
-            queue_size=1000,
-        ),
-    ]
-    deadline = time.monotonic() + SETTLE_TIMEOUT
-    while (len(clock) < 50 or len(stamps) < 50) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    for sub in subs:
-        sub.unregister()
-    assert len(clock) >= 50 and len(stamps) >= 50
-    assert np.all(np.diff(clock) >= 0) and clock[-1] > clock[0]
-    ticks = np.array(clock + stamps) / 0.002  # every instant is a whole control tick
-    np.testing.assert_allclose(ticks, np.round(ticks), atol=1e-6)
-    assert clock[0] < 600.0  # simulated time since the node started, not the wall clock's
-    assert set(np.round(ticks[: len(clock)])) & set(np.round(ticks[len(clock) :]))
-
-
-def test_sim_camera_frames_carry_their_simulated_instant(sim_time_wam: str) -> None:
-    """Each frame is stamped with the simulated instant it shows (a control tick on /clock),
-    one frame period after the last: none skipped, none stamped at its publication."""
-    from sensor_msgs.msg import Image
-
-    rospy = import_ros("rospy")
-    stamps: list[float] = []
-    sub = rospy.Subscriber(
-        "/simtime/camera/color/image_raw",
-        Image,
-        lambda m: stamps.append(m.header.stamp.to_sec()),
-        queue_size=100,
-        buff_size=1 << 24,
-    )
-    deadline = time.monotonic() + SETTLE_TIMEOUT
-    while len(stamps) < 20 and time.monotonic() < deadline:
-        time.sleep(0.05)
-    sub.unregister()
-    assert len(stamps) >= 20
-    ticks = np.array(stamps) / 0.002
-    np.testing.assert_allclose(ticks, np.round(ticks), atol=1e-6)
-    # the first control tick at or after each k / 30 s: one period apart, within a tick
-    np.testing.assert_allclose(np.diff(stamps), 1 / 30, atol=0.002 + 1e-9)
 
 
 ROS_TIME_CLIENT = """
@@ -833,33 +775,6 @@ print(json.dumps({"clock": type(arm.clock).__name__, "moved": moved, "elapsed": 
 """
 
 
-def test_a_client_on_ros_time_moves_the_arm_as_commanded(sim_time_wam: str) -> None:
-    """0.2 rad/s streamed for 2 s of ROS time moves J1 up to 0.4 rad, whatever the simulation's pace
-    (the issue's 0.205 rad was 2 s of wall time on a simulation at half speed). About motion, not
-    staleness: states may be 2 s old (at load 10 a 0.5 s pause of the node stopped the client)."""
-    import json
-
-    done = subprocess.run(
-        [sys.executable, "-c", ROS_TIME_CLIENT, sim_time_wam],
-        env={**os.environ},
-        capture_output=True,
-        text=True,
-        timeout=STARTUP + 60,
-    )
-    assert done.returncode == 0, done.stderr[-2000:]
-    result = json.loads(done.stdout.splitlines()[-1])
-    assert result["clock"] == "FollowedClock"  # the client follows /clock
-    assert result["elapsed"] >= 2.0 - 1e-9  # (a float's rounding of t0 + 2 - t0)
-    # never more than the command allows in ROS time (the issue's wall-clock client on a slow
-    # simulation measured its 2 s on the wrong clock). How close to 0.4 rad it comes depends on
-    # the client being scheduled: the simulation does not wait for its messages (0.37-0.39 rad
-    # on a lightly loaded machine, from the second message on through the velocity filter and
-    # PID; on a loaded one the stream can reach it for a few of its 0.3 s timeouts only), so the
-    # lower bound only asks that the stream reached the node: J1 moved, well beyond a held
-    # joint's drift (SLACK).
-    assert 0.005 < result["moved"] < 0.2 * result["elapsed"] + 0.005
-
-
 CLOCKLESS_CLIENT = """
 import sys
 from uvs.robots import wam7
@@ -868,20 +783,105 @@ WamClient(wam7(), (0,), namespace=sys.argv[1], node_name="clockless", connect_ti
 """
 
 
-def test_a_client_on_ros_time_does_not_start_before_the_clock(sim_time_wam: str) -> None:
-    """On simulated time ROS time is 0 until /clock reaches the client: started then, its first
-    wait would end at the first /clock message (the test above once measured its 2 s from 0 and
-    moved nothing). With its /clock remapped to a silent topic (joint states and the velocity
-    connection there), the client refuses to start, naming the clock."""
-    done = subprocess.run(
-        [sys.executable, "-c", CLOCKLESS_CLIENT, sim_time_wam, "/clock:=/uvs_tests/no_clock"],
-        env={**os.environ},
-        capture_output=True,
-        text=True,
-        timeout=STARTUP + 60,
-    )
-    assert done.returncode != 0
-    assert "StaleData: no /uvs_tests/no_clock within 3 s" in done.stderr, done.stderr[-2000:]
+class TestSimulatedTime:
+    """A graph on the MuJoCo node's simulated time (its node lives while these tests run)."""
+
+    def test_clock_advances_with_the_joint_states_stamps(self, sim_time_wam: str) -> None:
+        """/clock is the simulated time from 0, in control ticks; joint_states carry its
+        instants."""
+        from rosgraph_msgs.msg import Clock
+        from sensor_msgs.msg import JointState
+
+        rospy = import_ros("rospy")
+        clock, stamps = [], []
+        subs = [
+            rospy.Subscriber(
+                "/clock", Clock, lambda m: clock.append(m.clock.to_sec()), queue_size=1000
+            ),
+            rospy.Subscriber(
+                f"{sim_time_wam}/joint_states",
+                JointState,
+                lambda m: stamps.append(m.header.stamp.to_sec()),
+                queue_size=1000,
+            ),
+        ]
+        deadline = time.monotonic() + SETTLE_TIMEOUT
+        while (len(clock) < 50 or len(stamps) < 50) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        for sub in subs:
+            sub.unregister()
+        assert len(clock) >= 50 and len(stamps) >= 50
+        assert np.all(np.diff(clock) >= 0) and clock[-1] > clock[0]
+        ticks = np.array(clock + stamps) / 0.002  # every instant is a whole control tick
+        np.testing.assert_allclose(ticks, np.round(ticks), atol=1e-6)
+        assert clock[0] < 600.0  # simulated time since the node started, not the wall clock's
+        assert set(np.round(ticks[: len(clock)])) & set(np.round(ticks[len(clock) :]))
+
+    def test_sim_camera_frames_carry_their_simulated_instant(self, sim_time_wam: str) -> None:
+        """Each frame is stamped with the simulated instant it shows (a control tick on /clock),
+        one frame period after the last: none skipped, none stamped at its publication."""
+        from sensor_msgs.msg import Image
+
+        rospy = import_ros("rospy")
+        stamps: list[float] = []
+        sub = rospy.Subscriber(
+            "/simtime/camera/color/image_raw",
+            Image,
+            lambda m: stamps.append(m.header.stamp.to_sec()),
+            queue_size=100,
+            buff_size=1 << 24,
+        )
+        deadline = time.monotonic() + SETTLE_TIMEOUT
+        while len(stamps) < 20 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        sub.unregister()
+        assert len(stamps) >= 20
+        ticks = np.array(stamps) / 0.002
+        np.testing.assert_allclose(ticks, np.round(ticks), atol=1e-6)
+        # the first control tick at or after each k / 30 s: one period apart, within a tick
+        np.testing.assert_allclose(np.diff(stamps), 1 / 30, atol=0.002 + 1e-9)
+
+    def test_a_client_on_ros_time_moves_the_arm_as_commanded(self, sim_time_wam: str) -> None:
+        """0.2 rad/s streamed for 2 s of ROS time moves J1 up to 0.4 rad, whatever the
+        simulation's pace (the issue's 0.205 rad was 2 s of wall time on a simulation at half
+        speed). About motion, not staleness: states may be 2 s old (at load 10 a 0.5 s pause of
+        the node stopped the client)."""
+        import json
+
+        done = subprocess.run(
+            [sys.executable, "-c", ROS_TIME_CLIENT, sim_time_wam],
+            env={**os.environ},
+            capture_output=True,
+            text=True,
+            timeout=STARTUP + 60,
+        )
+        assert done.returncode == 0, done.stderr[-2000:]
+        result = json.loads(done.stdout.splitlines()[-1])
+        assert result["clock"] == "FollowedClock"  # the client follows /clock
+        assert result["elapsed"] >= 2.0 - 1e-9  # (a float's rounding of t0 + 2 - t0)
+        # never more than the command allows in ROS time (the issue's wall-clock client on a slow
+        # simulation measured its 2 s on the wrong clock). How close to 0.4 rad it comes depends on
+        # the client being scheduled: the simulation does not wait for its messages (0.37-0.39 rad
+        # on a lightly loaded machine, from the second message on through the velocity filter and
+        # PID; on a loaded one the stream can reach it for a few of its 0.3 s timeouts only), so the
+        # lower bound only asks that the stream reached the node: J1 moved, well beyond a held
+        # joint's drift (SLACK).
+        assert 0.005 < result["moved"] < 0.2 * result["elapsed"] + 0.005
+
+    def test_a_client_on_ros_time_does_not_start_before_the_clock(self, sim_time_wam: str) -> None:
+        """On simulated time ROS time is 0 until /clock reaches the client: started then, its first
+        wait would end at the first /clock message (the test above once measured its 2 s from 0 and
+        moved nothing). With its /clock remapped to a silent topic (joint states and the velocity
+        connection there), the client refuses to start, naming the clock."""
+        done = subprocess.run(
+            [sys.executable, "-c", CLOCKLESS_CLIENT, sim_time_wam, "/clock:=/uvs_tests/no_clock"],
+            env={**os.environ},
+            capture_output=True,
+            text=True,
+            timeout=STARTUP + 60,
+        )
+        assert done.returncode != 0
+        assert "StaleData: no /uvs_tests/no_clock within 3 s" in done.stderr, done.stderr[-2000:]
 
 
 def test_real_time_drops_frames_instead_of_slowing_the_clock(ros_node: None) -> None:
