@@ -53,12 +53,17 @@ def test_the_scene_start_with_the_elbow_bent_warns_of_nothing():
 
 
 def test_the_warning_against_the_columns_by_hand():
-    J = np.array([[0.5, 10.0, -4.0], [0.0, 0.0, 3.0]])  # column norms 0.5, 10, 5
+    # three features, three joints: J1's column 0.5 of J2's 10.05, off the plane the other two
+    # span (0.45 of it: |J1 . (J2 x J4)| / |J2 x J4|), so nothing makes up for it
+    J = np.array([[0.0, 10.0, -4.0], [0.0, 0.0, 3.0], [0.5, 1.0, 1.0]])
     config = JacobianConfig()
     text = weak_joint_warning(J, ["J1", "J2", "J4"], config)
     assert (
         text is not None and text.startswith("J1 barely") and "5 % of the strongest (J2's)" in text
     )
     assert weak_joint_warning(J[:, 1:], ["J2", "J4"], config) is None
+    # two features and three joints: J2 and J4 alone span the image (a redundant arm's weak
+    # wrist joint), so the same weak J1 is no dead end
+    assert weak_joint_warning(J[:2], ["J1", "J2", "J4"], config) is None
     # under min_relative_norm a joint is left out of the solve (its own warning), not named here
     assert weak_joint_warning(np.array([[0.1, 10.0]]), ["J1", "J2"], config) is None

@@ -166,7 +166,8 @@ def weak_joint_warning(J: np.ndarray, names: Sequence[str], config: JacobianConf
     ``min_relative_norm``: weaker ones are left out). The servo can hardly correct the error
     along such a joint and may stall (seed 4.2: the hand above the shoulder, J1's column a few %
     of J2's, the run short of its goal until the step budget). None when every kept column is
-    strong enough."""
+    strong enough, or when the other joints make up for the weak ones (a redundant arm's wrist
+    joint near the tracked point is no dead end)."""
     norms = np.linalg.norm(J, axis=0)
     strongest = int(np.argmax(norms))
     if norms[strongest] <= 0:
@@ -175,6 +176,8 @@ def weak_joint_warning(J: np.ndarray, names: Sequence[str], config: JacobianConf
     low, high = config.min_relative_norm, config.weak_relative_norm
     weak = [j for j in range(len(norms)) if low <= share[j] < high]
     if not weak:
+        return None
+    if _made_up(J[:, share >= low], J[:, share >= high], low, high):
         return None
     joints = ", ".join(names[j] for j in weak)
     shares = ", ".join(f"{100 * share[j]:.0f} %" for j in weak)
@@ -186,3 +189,13 @@ def weak_joint_warning(J: np.ndarray, names: Sequence[str], config: JacobianConf
         f"where turning {joints} moves it, e.g. with the elbow bent so that the hand is not "
         f"above the shoulder, or leave {joints} out of arm.active_joints."
     )
+
+
+def _made_up(kept: np.ndarray, strong: np.ndarray, low: float, high: float) -> bool:
+    """Whether the strong columns alone span what all kept columns span: as many singular values
+    over ``low`` of the largest (the task's rank: two views of a point have 4 rows, rank 3), the
+    smallest of them over ``high`` of it."""
+    every = np.linalg.svd(kept, compute_uv=False)
+    rank = int(np.sum(every > low * every[0]))
+    alone = np.linalg.svd(strong, compute_uv=False)
+    return alone.size >= rank and alone[rank - 1] >= high * every[0]

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import hashlib
 import json
+import logging
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -63,6 +65,7 @@ class EpisodeResult:
     sim_time: float  # the run's clock at the end (s)
     wall_time: float  # build and run (s)
     end_point_error: float | None = None  # 3-D distance of the tool point to its goal pose (m)
+    warnings: tuple[str, ...] = ()  # what the run warned of (a weak joint), kept here, not logged
 
     @property
     def key(self) -> tuple[str, int]:
@@ -87,7 +90,7 @@ def run_episode(
     """Build and execute ``config`` (on ``world`` if given) and report how it went."""
     start = time.perf_counter()
     log = StepLog()
-    with build(config, world) as run:
+    with build(config, world) as run, _recorded_warnings():
         point = _goal_point(run)
         result = run.execute([log, *observers])
         if point is not None:
@@ -113,8 +116,22 @@ def run_episode(
         sim_time=result.clock_time,
         wall_time=time.perf_counter() - start,
         end_point_error=None if point is None else end_point,
+        warnings=servo.warnings,
     )
     return episode, result
+
+
+@contextlib.contextmanager
+def _recorded_warnings() -> Iterator[None]:
+    """A sweep's episodes keep the loop's warnings in their records instead of logging one per
+    episode (a table of 200 episodes would print 200 of them)."""
+    logger = logging.getLogger("uvs.control.servo")
+    level = logger.level
+    logger.setLevel(logging.ERROR)
+    try:
+        yield
+    finally:
+        logger.setLevel(level)
 
 
 def _goal_point(run: Run) -> np.ndarray | None:

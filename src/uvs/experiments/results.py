@@ -44,7 +44,9 @@ class ResultsFile:
         done = {}
         for number, line in enumerate(complete.splitlines(), 1):
             try:
-                record = EpisodeResult(**json.loads(line))
+                fields = json.loads(line)
+                warnings = tuple(fields.pop("warnings", ()))
+                record = EpisodeResult(**fields, warnings=warnings)
             except (ValueError, TypeError) as exc:
                 raise ParameterError(
                     "results", f"{self.path}:{number}", f"an episode record per line ({exc})"
