@@ -55,7 +55,7 @@ frozen = time.monotonic()
 time.sleep(3 * stale_after + 0.5)
 last_nonzero = max(t for t, v in sent if any(v))
 out["stream"] = {
-    "frozen": frozen, "last_state": arm._state[0], "last_nonzero": last_nonzero,
+    "frozen": frozen, "last_state": arm._states.reading.arrived, "last_nonzero": last_nonzero,
     "after": [v for t, v in sent if t > last_nonzero],
 }
 try:
