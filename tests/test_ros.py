@@ -45,6 +45,8 @@ LOADED = [
     *("--set", "safety.stale_after=2", "--set", "safety.frozen_after=4"),
     *("--set", "servo.lost_wait=6"),
 ]
+# a reach whose test reads no video records none (the video is ~30 % of a tracked run's CPU)
+NO_VIDEO = ["--set", "recording.video=false"]
 RUN_TIMEOUT = 600.0  # s of wall time for a whole end-to-end reach: a bound, not an expectation
 
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 from conftest import missing_dependency
-from test_ros import LOADED, RUN_TIMEOUT, STARTUP
+from test_ros import LOADED, NO_VIDEO, RUN_TIMEOUT, STARTUP
 
 from uvs.ros.env import RosUnavailable, import_ros
 
@@ -131,7 +131,7 @@ def test_uvs_ros_up_reaches_the_target(tmp_path: Path) -> None:
     """Master, MuJoCo wam_node + camera, UVS node (esm on the camera topics): a 3-DOF reach."""
     runs = tmp_path / "runs"
     done = _uvs(
-        "up", "--port", "0", "--ros-home", str(tmp_path), "--out", str(runs), *LOADED,
+        "up", "--port", "0", "--ros-home", str(tmp_path), "--out", str(runs), *LOADED, *NO_VIDEO,
         env=_cache(tmp_path), timeout=RUN_TIMEOUT,
     )  # fmt: skip
     out = done.stdout.replace("\r", "\n")
@@ -190,7 +190,7 @@ def test_servo_config_with_world_ros_reaches_over_the_topics(tmp_path: Path) -> 
         system.start_uvs("sim-wam", ["sim-wam"])
         done = subprocess.run(
             [sys.executable, "-m", "uvs.cli.main", "servo", "--config", str(config), "--headless"]
-            + ["--out", str(tmp_path / "runs"), *LOADED],
+            + ["--out", str(tmp_path / "runs"), *LOADED, *NO_VIDEO],
             env=system.env,
             capture_output=True,
             text=True,

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 import yaml
 from conftest import missing_dependency, needs
-from test_ros import LOADED, RUN_TIMEOUT
+from test_ros import LOADED, NO_VIDEO, RUN_TIMEOUT
 
 from uvs.errors import validated
 from uvs.ros.env import RosUnavailable, import_ros
@@ -118,7 +118,12 @@ def test_roslaunch_runs_the_uvs_node_to_the_goal(tmp_path: Path) -> None:
         system.start_master()
         system.start_uvs("sim-wam", ["sim-wam"])
         done = subprocess.run(
-            ["roslaunch", "uvs_ros", "uvs.launch", f"args:=--out {out} {' '.join(LOADED)}"],
+            [
+                "roslaunch",
+                "uvs_ros",
+                "uvs.launch",
+                f"args:=--out {out} {' '.join(LOADED + NO_VIDEO)}",
+            ],
             env={**_env(system, tmp_path), "ROS_HOME": str(tmp_path / "ros_home")},
             capture_output=True,
             text=True,
