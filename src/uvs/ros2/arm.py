@@ -247,10 +247,13 @@ class Ros2Arm:
         self._sent = full
         self._pub.publish(self._Float64MultiArray(data=full.tolist()))
 
-    def _send_trajectory(self, points: list[segments.Point]) -> None:
-        self._pub.publish(
-            segments.message(*self._trajectory, self._names, points, self._node_time())
-        )
+    def _send_trajectory(self, points: list[segments.Point], stamped: bool = False) -> None:
+        """``points`` from their arrival, or (``stamped``) from now on the node's clock: a
+        velocity segment, which then ends at rest when planned whatever its flight took (one
+        that arrives after its end is refused, and the last one ends by itself). Moves and stops
+        start on arrival: a late stop must not be refused, leaving a move running."""
+        stamp = self._node_time() if stamped else 0.0
+        self._pub.publish(segments.message(*self._trajectory, self._names, points, stamp))
 
     def move_to(self, q: np.ndarray, blocking: bool = True) -> None:
         """Move to ``q`` (refused outside the limits) in a time set by :attr:`speed`; if
@@ -319,9 +322,8 @@ class Ros2Arm:
             self._send_velocity(self._velocity)
         else:
             until = self._deadline - self._node_time()  # at rest when an input goes stale
-            self._send_trajectory(
-                segments.velocity_segment(*self._now_state(), self._velocity, until)
-            )
+            segment = segments.velocity_segment(*self._now_state(), self._velocity, until)
+            self._send_trajectory(segment, stamped=True)
 
     def _streaming(self) -> None:
         period = 1.0 / self.rate

@@ -2,7 +2,7 @@
 velocity profile of a move through a forward velocity controller.
 
 A joint trajectory controller follows a trajectory's points in time (``time_from_start``, from
-its header stamp: the sender's now, on the graph's clock) and replaces the trajectory it follows
+its header stamp, or its arrival for a stamp 0) and replaces the trajectory it follows
 with each new one, from the arm's current state; recent ros2_controllers refuse an empty
 trajectory and, unless ``allow_nonzero_velocity_at_trajectory_end``, one whose last point moves.
 So every trajectory here ends with a point at rest, and a velocity is held by
@@ -59,7 +59,7 @@ def to_rest(q: np.ndarray, qdot: np.ndarray, until: float = RAMP) -> list[Point]
 def message(kind: type, point_kind: type, names: list[str], points: list[Point], stamp: float):  # noqa: ANN201
     """A ``trajectory_msgs/JointTrajectory`` (``kind``) of ``points`` for joints ``names``,
     starting at ``stamp`` (s on the graph's clock; the controller follows it from there, so its
-    flight and the sender's delays do not make it end later)."""
+    flight and the sender's delays do not make it end later; 0: on arrival)."""
     msg = kind(joint_names=names)
     sec, nanosec = divmod(round(stamp * 1e9), 1_000_000_000)
     msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
