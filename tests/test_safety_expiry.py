@@ -9,6 +9,7 @@ import time
 
 import numpy as np
 import pytest
+from test_safety import _until
 
 from uvs.clock import FollowedClock
 from uvs.errors import StaleData
@@ -46,15 +47,6 @@ class Followed:
 
     def stop(self) -> None:
         self.calls.append((self.time, "stop"))
-
-
-def _until(predicate, timeout: float = 10.0) -> bool:
-    deadline = time.monotonic() + timeout
-    while not predicate():
-        if time.monotonic() > deadline:
-            return False
-        time.sleep(0.01)
-    return True
 
 
 def test_a_velocity_expires_on_the_followed_clock_not_the_wall_clock() -> None:
